@@ -56,6 +56,12 @@ def startup(fresh: bool) -> float:
     return float(out.stdout.strip().splitlines()[-1])
 
 
+def _warm_worker():
+    """Load the compiled kernels in a worker (a 10 ms run), as its first task would."""
+    c = pw.load_case("seed_wing_tip_sine")
+    pw.run(c.model_copy(update={"analysis": c.analysis.model_copy(update={"t_end_s": 0.01})}))
+
+
 def lco_case(U, n_elements=10, n_inflow=6):
     c = pw.load_case("seed_wing_lco_harvesting")
     return _with(c, **{"aerodynamics.speed_m_s": U, "beam.segments.0.n_elements": n_elements,
@@ -147,11 +153,25 @@ def main():
     t0 = time.perf_counter()
     run_ensemble(ec, seeds, client=False, progress=False)
     serial = time.perf_counter() - t0
+    # cold: the call starts its own LocalCluster (worker start and kernel loading included)
     t0 = time.perf_counter()
     run_ensemble(ec, seeds, n_workers=2, progress=False)
-    par = time.perf_counter() - t0
-    rows.append({"case": f"{len(seeds)}-member gust ensemble", "wall_s": par, "serial_s": serial,
-                 "parallel_over_serial": par / serial, "peak_rss_MB": rss_mb()})
+    par_cold = time.perf_counter() - t0
+    # warm: a cluster started (and its workers' kernels loaded) once, as for a sweep of ensembles
+    from distributed import Client, LocalCluster
+
+    t0 = time.perf_counter()
+    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cl, \
+            Client(cl) as client:
+        client.run(_warm_worker)
+        start = time.perf_counter() - t0
+        t0 = time.perf_counter()
+        run_ensemble(ec, seeds, client=client, progress=False)
+        par = time.perf_counter() - t0
+    rows.append({"case": f"{len(seeds)}-member gust ensemble, 2 workers", "wall_s": par, "serial_s": serial,
+                 "parallel_over_serial": par / serial, "cold_wall_s": par_cold,
+                 "cold_parallel_over_serial": par_cold / serial, "cluster_start_s": start,
+                 "peak_rss_MB": rss_mb()})
     # 6. scaling: elements and inflow states, time per step (LCO model, 0.2 s)
     scal = []
     for ne, N in [(10, 6), (20, 6), (40, 6), (80, 6), (10, 4), (10, 8)]:
@@ -176,7 +196,8 @@ def main():
     for d in rows:
         print(f"{d['case']:45s} {d.get('steps', ''):>8} {d['wall_s']:8.2f} {d.get('us_per_step', float('nan')):9.1f} "
               f"{d.get('wall_per_sim_s', float('nan')):8.3f} {d['peak_rss_MB']:7.0f} {d.get('speedup_vs_reference', float('nan')):9.1f}")
-        for k in ("ga_tip_error_m", "ref_tip_error_m", "flutter_speed_m_s", "parallel_over_serial", "f1_hz"):
+        for k in ("ga_tip_error_m", "ref_tip_error_m", "flutter_speed_m_s", "parallel_over_serial",
+                  "cold_parallel_over_serial", "cluster_start_s", "f1_hz"):
             if k in d:
                 print(f"{'':45s} {k} = {d[k]}")
     print("scaling (time per step):")

@@ -14,13 +14,17 @@ def _numba_cache_dir() -> None:
 
     Numba invalidates a cached function only when its own file changes, not when a kernel it
     calls does; a cache directory per source hash makes every edit or upgrade start clean.
-    An explicit NUMBA_CACHE_DIR is respected.
+    An explicit NUMBA_CACHE_DIR is respected. Also sets NUMBA_OPT=2 unless it is set already
+    (or numba was imported first).
     """
     import hashlib
     import os
     import sys
     from pathlib import Path
 
+    # LLVM optimization level of the kernels: 2 compiles in about half the time of numba's
+    # default 3 and runs the time-stepping loop as fast (benchmarks/run_all.py); NUMBA_OPT wins
+    opt = os.environ.setdefault("NUMBA_OPT", "2") if "numba" not in sys.modules else "preset"
     if "NUMBA_CACHE_DIR" in os.environ:
         return
     root = Path(__file__).parent
@@ -31,6 +35,7 @@ def _numba_cache_dir() -> None:
             continue
         h.update(p.relative_to(root).as_posix().encode())
         h.update(src)
+    h.update(f"opt={opt}".encode())
     base = Path(os.environ.get("XDG_CACHE_HOME", Path.home() / ".cache"))
     path = base / "piezowing" / "numba" / h.hexdigest()[:16]
     os.environ["NUMBA_CACHE_DIR"] = str(path)

@@ -145,7 +145,7 @@ def signal_rate(k, t, kind, par, tab_t, tab_v):
     return (tab_v[j] - tab_v[j - 1]) / (tab_t[j] - tab_t[j - 1])
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _add_moment(Fn, Hn, m0, m1, m2, scale):
     """Map a moment (in B) at a node onto the conjugate of its frame rows: 1/2 m x w_i."""
     m0 *= 0.5 * scale
@@ -160,7 +160,7 @@ def _add_moment(Fn, Hn, m0, m1, m2, scale):
         Fn[1 + i, 2] += m0 * w1 - m1 * w0
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _global(Hn, vec, off, follower):
     """Vector ``vec[off:off+3]`` in B; for a follower load its components are in the local frame."""
     if follower == 0:
@@ -462,45 +462,56 @@ def powers(x, v, a, t, sa):
 
 
 @njit(cache=True)
-def tangent_fd(x, v, a, t, lf, cx, cv, ca, xscale, sa):
-    """Tangent ``cx dr/dX + cv dr/dV + ca dr/dA`` by one-sided differences of the residual.
+def tangent_fd_into(S, j0, j1, x, v, a, t, lf, cx, cv, ca, xscale, sa):
+    """Columns ``j0:j1`` of the tangent ``cx dr/dX + cv dr/dV + ca dr/dA`` into ``S`` (in place).
 
-    The residual is O(ne), so the n columns cost O(ne^2); the time integrator reuses the
-    tangent over many steps and refreshes it only when Newton slows down.
+    One-sided differences of the residual; the residual is O(ne), so the n columns cost
+    O(ne^2). The time integrator reuses the tangent over many steps, refreshes only the strain
+    columns (where the configuration dependence lives) when Newton slows down, and all of
+    them when that is not enough.
     """
-    n = x.shape[0]
+    ns = 4 * sa.lengths.shape[0]
     r0 = residual(x, v, a, t, lf, sa)
-    S = np.zeros((n, n))
-    for j in range(n):
-        # step sized on the largest of the three perturbations relative to its own scale
-        h = 1.0e-7 * max(abs(x[j]), xscale[j]) / max(cx, 1e-300)
+    xp = x.copy()
+    vp = v.copy()
+    ap = a.copy()
+    for j in range(j0, j1):
+        # step sized on the largest of the three perturbations relative to its own scale; the
+        # residual does not depend on the coordinates of the first-order states (flux linkage,
+        # charge, inflow integral), whose size drifts with time, so only their scale counts
+        h = 0.0
+        if cx != 0.0:
+            xj = abs(x[j]) if j < ns else 0.0
+            h = 1.0e-7 * max(xj, xscale[j]) / cx
         if ca != 0.0:
             h = max(h, 1.0e-7 * abs(a[j]) / ca)
         if cv != 0.0:
             h = max(h, 1.0e-7 * abs(v[j]) / cv)
-        xp = x.copy()
-        vp = v.copy()
-        ap = a.copy()
-        xp[j] += cx * h
-        vp[j] += cv * h
-        ap[j] += ca * h
+        if cx == 0.0 and cv == 0.0:
+            h = 1.0 / ca  # dr/dA alone: the residual is linear in A, a unit step is exact
+        xp[j] = x[j] + cx * h
+        vp[j] = v[j] + cv * h
+        ap[j] = a[j] + ca * h
         rp = residual(xp, vp, ap, t, lf, sa)
-        S[:, j] = (rp - r0) / h
+        xp[j] = x[j]
+        vp[j] = v[j]
+        ap[j] = a[j]
+        for i in range(S.shape[0]):
+            S[i, j] = (rp[i] - r0[i]) / h
+
+
+def tangent_fd(x, v, a, t, lf, cx, cv, ca, xscale, sa):
+    """The whole tangent ``cx dr/dX + cv dr/dV + ca dr/dA`` (see :func:`tangent_fd_into`)."""
+    n = x.shape[0]
+    S = np.zeros((n, n))
+    tangent_fd_into(S, 0, n, x, v, a, t, lf, cx, cv, ca, xscale, sa)
     return S
 
 
-@njit(cache=True)
 def mass_columns(x, v, t, sa):
     """dr/dA exactly: the residual is linear in A, so unit steps difference it without error."""
-    n = x.shape[0]
-    z = np.zeros(n)
-    r0 = residual(x, v, z, t, 1.0, sa)
-    S = np.zeros((n, n))
-    for j in range(n):
-        e = np.zeros(n)
-        e[j] = 1.0
-        S[:, j] = residual(x, v, e, t, 1.0, sa) - r0
-    return S
+    x = np.asarray(x, float)
+    return tangent_fd(x, np.asarray(v, float), np.zeros_like(x), t, 1.0, 0.0, 0.0, 1.0, np.ones_like(x), sa)
 
 
 @njit(cache=True)

@@ -74,7 +74,7 @@ def phi_functions(x):
     return p2, p3, d2, d3, dd2, dd3
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _powneg(x, k):
     """(-x)^k for integer k >= 0."""
     r = 1.0
@@ -111,7 +111,7 @@ def dmat(v):
     return a
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def mm(a, b):
     """Small dense matrix product without BLAS overhead."""
     n, k = a.shape
@@ -251,7 +251,7 @@ def expm_strain_grad_inner(eps, s, Y):
 N_BASIS = 19
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def mm4_into(A, B, out):
     """out = A @ B for 4x4 matrices (no allocation)."""
     for i in range(4):
@@ -263,7 +263,7 @@ def mm4_into(A, B, out):
             out[i, j] = a0 * B[0, j] + a1 * B[1, j] + a2 * B[2, j] + a3 * B[3, j]
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def mm43_into(A, B, out):
     """out = A @ B for A 4x4 and B 4x3."""
     for i in range(4):
@@ -275,7 +275,7 @@ def mm43_into(A, B, out):
             out[i, j] = a0 * B[0, j] + a1 * B[1, j] + a2 * B[2, j] + a3 * B[3, j]
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _fill_lin(v, d, const):
     for i in range(4):
         for j in range(4):

@@ -114,6 +114,7 @@ def simulate(sa: SystemArrays, x0: np.ndarray, v0: np.ndarray, t_end_s: float,
         W = np.zeros(4)
         p_prev = np.array([pe, pd, pl, ps])
         atol, xs, blocks = _newton_arrays(sa, newton)
+        S = np.zeros((n, n))
         Sinv = np.zeros((n, n))
         a_hist = a.copy()  # accelerations of the previous step (for the extrapolated predictor)
         i_out = 1
@@ -133,13 +134,13 @@ def simulate(sa: SystemArrays, x0: np.ndarray, v0: np.ndarray, t_end_s: float,
 
                     bp = beta * (1 - af) / (1 - am)
                     gp = gamma * (1 - af) / (1 - am)
-                    S = tangent_fd(x, v, a, t, 1.0, bp * h * h, gp * h, 1.0, xs, sa)
+                    S[:, :] = tangent_fd(x, v, a, t, 1.0, bp * h * h, gp * h, 1.0, xs, sa)
                     Sinv[:, :] = np.linalg.inv(S)
                     first = False
                 # keep the output cadence aligned with global step numbers
                 status, k, t, i_out, nr, ni = march(
                     x, v, a, at, t, h, m, output_every, am, af, beta, gamma, newton.rtol, newton.max_iter,
-                    newton.contraction, newton.refresh_after, atol, xs, Sinv, W, p_prev, sa,
+                    newton.contraction, newton.refresh_after, atol, xs, S, Sinv, W, p_prev, sa,
                     out_t, out_x, out_v, out_a, out_e, i_out, blocks, PREDICTORS[newton.predictor], a_hist)
                 done += k
                 n_ref += nr

@@ -14,7 +14,8 @@ First-order states (voltages, currents, inflow) are the rates V of their coordin
 same update integrates them (the first-order generalized-alpha of Jansen et al. 2000).
 
 Each step runs a modified Newton iteration on ``A_{n+1}`` with a stored inverse tangent that is
-refreshed only when the iteration fails to contract; the whole loop is compiled.
+refreshed only when the iteration fails to contract: first its strain columns (the part that
+follows the configuration), then, if Newton still fails, all of it. The whole loop is compiled.
 """
 
 from __future__ import annotations
@@ -25,7 +26,7 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
-from ..system import powers, residual, tangent_fd
+from ..system import powers, residual, tangent_fd_into
 
 
 @dataclass(frozen=True)
@@ -96,7 +97,7 @@ class NewtonSettings:
             raise ValueError("NewtonSettings.max_iter must be >= 1")
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")  # glue: inlined so its callees are optimized once, in march
 def _block_reference(v, block_start, vref):
     """vref[i] = largest |v| of the block holding i (the relative-tolerance reference)."""
     for bk in range(block_start.shape[0] - 1):
@@ -108,7 +109,7 @@ def _block_reference(v, block_start, vref):
             vref[i] = mx
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")  # glue: inlined so its callees are optimized once, in march
 def _newton(x1, v1, a1, t1, cx, cv, Sinv, atol, rtol, vref, max_iter, contraction, sa):
     """Modified Newton on A_{n+1} in place. Returns (converged, iterations)."""
     n = x1.shape[0]
@@ -134,7 +135,7 @@ def _newton(x1, v1, a1, t1, cx, cv, Sinv, atol, rtol, vref, max_iter, contractio
     return False, max_iter
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")  # glue: inlined so its callees are optimized once, in march
 def _record(x, v, a, t, h, W, p_prev, sa, out_t, out_x, out_v, out_a, out_e, i_out, store):
     """Accumulate the energy terms over the step (trapezoidal) and store the state if asked."""
     T, U, Eel, pe, pd, pl, ps = powers(x, v, a, t, sa)
@@ -164,15 +165,17 @@ def _record(x, v, a, t, h, W, p_prev, sa, out_t, out_x, out_v, out_a, out_e, i_o
 
 @njit(cache=True)
 def march(x, v, a, at, t, h, n_steps, out_every, am, af, beta, gamma, rtol, max_iter, contraction,
-          refresh_after, atol, xscale, Sinv, W, p_prev, sa, out_t, out_x, out_v, out_a, out_e, i_out,
+          refresh_after, atol, xscale, S, Sinv, W, p_prev, sa, out_t, out_x, out_v, out_a, out_e, i_out,
           block_start, predictor, a_hist):
     """Advance ``n_steps`` steps in place. Returns (status, steps_done, t, i_out, n_refresh, n_iter).
 
     status: 0 ok, 1 Newton failed, 2 non-finite state.
     ``W`` accumulates (W_ext, W_damp, W_load, W_source) by the trapezoidal rule; ``p_prev``
-    holds the powers at the start of the step.
+    holds the powers at the start of the step. ``S`` holds the current tangent and ``Sinv`` its
+    inverse; a routine refresh recomputes the strain columns of ``S``, a retry all of them.
     """
     n = x.shape[0]
+    ns = 4 * sa.lengths.shape[0]
     vref = np.zeros(n)
     a_prev = a_hist.copy()
     bp = beta * (1.0 - af) / (1.0 - am)
@@ -207,7 +210,8 @@ def march(x, v, a, at, t, h, n_steps, out_every, am, af, beta, gamma, rtol, max_
                 at1 = ((1.0 - af) * a1 + af * a - am * at) / (1.0 - am)
                 x1 = x + h * v + h * h * (0.5 - beta) * at + h * h * beta * at1
                 v1 = v + h * (1.0 - gamma) * at + h * gamma * at1
-                S = tangent_fd(x1, v1, a1, t1, 1.0, cx, cv, 1.0, xscale, sa)
+                # routine refresh: the strain columns; after a failed step: every column
+                tangent_fd_into(S, 0, ns if attempt == 0 else n, x1, v1, a1, t1, 1.0, cx, cv, 1.0, xscale, sa)
                 singular = False
                 try:
                     Sinv[:, :] = np.linalg.inv(S)
@@ -294,6 +298,7 @@ def march_adaptive(x, v, a, at, t, h, t_stop, am, af, beta, gamma, rtol, max_ite
     n_rej = 0
     n_iter_total = 0
     h_tan = -1.0
+    S = np.zeros((n, n))
     Sinv = np.zeros((n, n))
     ce = abs(beta - 1.0 / 6.0)
     while t < t_stop - 1e-14 and i_out < out_t.shape[0] and steps < max_steps:
@@ -309,7 +314,7 @@ def march_adaptive(x, v, a, at, t, h, t_stop, am, af, beta, gamma, rtol, max_ite
         x1 = x + h * v + h * h * (0.5 - beta) * at + h * h * beta * at1
         v1 = v + h * (1.0 - gamma) * at + h * gamma * at1
         if h_tan != h:
-            S = tangent_fd(x1, v1, a1, t1, 1.0, cx, cv, 1.0, xscale, sa)
+            tangent_fd_into(S, 0, n, x1, v1, a1, t1, 1.0, cx, cv, 1.0, xscale, sa)
             singular = False
             try:
                 Sinv[:, :] = np.linalg.inv(S)
