@@ -347,7 +347,7 @@ class NewtonOptions(_Strict):
     atol_voltage_V: float = Field(1e-7, gt=0)
     atol_current_A: float = Field(1e-10, gt=0)
     atol_inflow_m_s: float = Field(1e-7, gt=0)
-    max_iter: int = Field(12, ge=1, le=100)
+    max_iter: int = Field(20, ge=1, le=100, description="Newton iterations per step before the tangent is rebuilt (then the step is retried)")
 
 
 class StaticAnalysis(_Strict):
