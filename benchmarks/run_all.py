@@ -108,6 +108,7 @@ def main():
     out = {"quick": q}
     if not args.no_startup:
         out["startup_fresh_s"] = startup(True) if not q else None
+        startup(False)  # fills the cache of this source version if it is not there yet
         out["startup_cached_s"] = startup(False)
     # 1. limit cycle with harvesting (72.5 m/s = 55/52 x the model's flutter speed)
     c = lco_case(72.5)
@@ -132,13 +133,15 @@ def main():
     # 3. flutter search over 20 speeds
     from piezowing.studies.aeroelastic import flutter_search
 
+    flutter_search(pw.load_case("seed_wing_flutter"), np.linspace(40, 80, 2))  # warm (kernels loaded)
     t0 = time.perf_counter()
     fr = flutter_search(pw.load_case("seed_wing_flutter"), np.linspace(40, 80, 20))
     rows.append({"case": "flutter search, 20 speeds + bisection", "wall_s": time.perf_counter() - t0,
                  "flutter_speed_m_s": fr.flutter_speed_m_s, "peak_rss_MB": rss_mb()})
     # 4. mesh convergence study (modes of the seed wing, 5..40 elements)
-    t0 = time.perf_counter()
     base = pw.load_case("seed_wing_modes")
+    pw.run(_with(base, **{"beam.segments.0.n_elements": 5}))  # warm
+    t0 = time.perf_counter()
     f1 = {}
     for ne in (5, 10, 20, 40):
         dsm = pw.run(_with(base, **{"beam.segments.0.n_elements": ne}))

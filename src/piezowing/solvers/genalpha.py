@@ -87,6 +87,7 @@ class NewtonSettings:
     contraction: float = 0.95
     refresh_after: int = 12
     predictor: str = "constant_acceleration"
+    broyden: bool = True
 
     def __post_init__(self):
         for name in ("rtol", "atol_strain_rate", "atol_voltage_V", "atol_current_A", "atol_inflow_m_s", "contraction"):
@@ -112,13 +113,38 @@ def _block_reference(v, block_start, vref):
 
 
 @njit(cache=True, inline="always")  # glue: inlined so its callees are optimized once, in march
-def _newton(x1, v1, a1, t1, cx, cv, Sinv, atol, rtol, vref, max_iter, contraction, sa):
-    """Modified Newton on A_{n+1} in place. Returns (converged, iterations)."""
+def _newton(x1, v1, a1, t1, cx, cv, Sinv, atol, rtol, vref, max_iter, contraction, broyden, sa):
+    """Modified Newton on A_{n+1} in place. Returns (converged, iterations).
+
+    With ``broyden`` the stored inverse tangent takes a rank-one ("good" Broyden) update from
+    each iteration's secant pair (increment, change of residual), so it follows a tangent that
+    drifts with the configuration between refreshes; the update is kept for later steps.
+    """
     n = x1.shape[0]
     prev_err = 1e300
+    r_old = np.empty(n)
+    s_old = np.empty(n)
     for it in range(max_iter):
         r = residual(x1, v1, a1, t1, 1.0, sa)
+        if broyden and it > 0:
+            y = r - r_old
+            hy = Sinv @ y
+            den = 0.0
+            nh = 0.0
+            ns_ = 0.0
+            for i in range(n):
+                den += s_old[i] * hy[i]
+                nh += hy[i] * hy[i]
+                ns_ += s_old[i] * s_old[i]
+            if abs(den) > 1e-8 * math.sqrt(nh * ns_):
+                w = s_old @ Sinv
+                for i in range(n):
+                    u_i = (s_old[i] - hy[i]) / den
+                    for j in range(n):
+                        Sinv[i, j] += u_i * w[j]
         da = -(Sinv @ r)
+        r_old[:] = r
+        s_old[:] = da
         a1 += da
         x1 += cx * da
         v1 += cv * da
@@ -168,13 +194,14 @@ def _record(x, v, a, t, h, W, p_prev, sa, out_t, out_x, out_v, out_a, out_e, i_o
 @njit(cache=True)
 def march(x, v, a, at, t, h, n_steps, out_every, am, af, beta, gamma, rtol, max_iter, contraction,
           refresh_after, atol, xscale, S, Sinv, W, p_prev, sa, out_t, out_x, out_v, out_a, out_e, i_out,
-          block_start, predictor, a_hist):
+          block_start, predictor, a_hist, broyden):
     """Advance ``n_steps`` steps in place. Returns (status, steps_done, t, i_out, n_refresh, n_iter).
 
     status: 0 ok, 1 Newton failed, 2 non-finite state.
     ``W`` accumulates (W_ext, W_damp, W_load, W_source) by the trapezoidal rule; ``p_prev``
     holds the powers at the start of the step. ``S`` holds the current tangent and ``Sinv`` its
-    inverse; a routine refresh recomputes the strain columns of ``S``, a retry all of them.
+    inverse; a routine refresh and the first retry of a step recompute the strain columns of
+    ``S`` (the part that follows the configuration), the second retry all of them.
     """
     n = x.shape[0]
     ns = 4 * sa.lengths.shape[0]
@@ -209,11 +236,13 @@ def march(x, v, a, at, t, h, n_steps, out_every, am, af, beta, gamma, rtol, max_
         it_used = 0
         for attempt in range(3):
             if need_refresh or attempt > 0:
+                if attempt > 0:
+                    a1[:] = a_pred  # a retry starts again from the predictor, with a fresh tangent
                 at1 = ((1.0 - af) * a1 + af * a - am * at) / (1.0 - am)
                 x1 = x + h * v + h * h * (0.5 - beta) * at + h * h * beta * at1
                 v1 = v + h * (1.0 - gamma) * at + h * gamma * at1
-                # routine refresh: the strain columns; after a failed step: every column
-                tangent_fd_into(S, 0, ns if attempt == 0 else n, x1, v1, a1, t1, 1.0, cx, cv, 1.0, xscale, sa)
+                # routine refresh and first retry: the strain columns; second retry: every column
+                tangent_fd_into(S, 0, ns if attempt < 2 else n, x1, v1, a1, t1, 1.0, cx, cv, 1.0, xscale, sa)
                 singular = False
                 try:
                     Sinv[:, :] = np.linalg.inv(S)
@@ -223,17 +252,12 @@ def march(x, v, a, at, t, h, n_steps, out_every, am, af, beta, gamma, rtol, max_
                     return 1, step, t, i_out, n_refresh, n_iter_total
                 n_refresh += 1
                 need_refresh = False
-                if attempt > 0:
-                    ok_state = True
-                    for i in range(n):
-                        if not math.isfinite(a1[i]):
-                            ok_state = False
-                    if not ok_state:
-                        a1 = a_pred.copy()
             at1 = ((1.0 - af) * a1 + af * a - am * at) / (1.0 - am)
             x1 = x + h * v + h * h * (0.5 - beta) * at + h * h * beta * at1
             v1 = v + h * (1.0 - gamma) * at + h * gamma * at1
-            converged, it_used = _newton(x1, v1, a1, t1, cx, cv, Sinv, atol, rtol, vref, max_iter, contraction, sa)
+            # the last retry is plain modified Newton on the full fresh tangent (the robust fallback)
+            converged, it_used = _newton(x1, v1, a1, t1, cx, cv, Sinv, atol, rtol, vref, max_iter, contraction,
+                                         broyden and attempt < 2, sa)
             n_iter_total += it_used
             if converged:
                 break
@@ -288,7 +312,7 @@ class StepControl:
 @njit(cache=True)
 def march_adaptive(x, v, a, at, t, h, t_stop, am, af, beta, gamma, rtol, max_iter, contraction, atol, xscale,
                    W, p_prev, sa, out_t, out_x, out_v, out_a, out_e, i_out, block_start, e_rtol, e_atol,
-                   dt_min, dt_max, safety, shrink, grow, max_steps):
+                   dt_min, dt_max, safety, shrink, grow, max_steps, broyden):
     """Error-controlled steps from t until t_stop (or until the output buffer is full).
 
     Every accepted step is stored. Returns (status, steps, t, i_out, h_next, n_reject, n_iter).
@@ -325,7 +349,7 @@ def march_adaptive(x, v, a, at, t, h, t_stop, am, af, beta, gamma, rtol, max_ite
             if singular:
                 return 1, steps, t, i_out, h, n_rej, n_iter_total
             h_tan = h
-        converged, its = _newton(x1, v1, a1, t1, cx, cv, Sinv, atol, rtol, vref, max_iter, contraction, sa)
+        converged, its = _newton(x1, v1, a1, t1, cx, cv, Sinv, atol, rtol, vref, max_iter, contraction, broyden, sa)
         n_iter_total += its
         if not converged:
             n_rej += 1
