@@ -1,0 +1,50 @@
+"""Newton iteration of the time integrator: Broyden updates of the stored inverse tangent.
+
+A violent torsional motion of the seed wing above its flutter speed (twist rate kicked to
+5 1/(m s), twist strain reaching 0.09 1/m, i.e. tens of degrees at the tip within 0.5 s) makes
+the tangent drift within a few steps. The Broyden updates must not change the solution beyond
+the Newton tolerance and must save tangent refreshes.
+"""
+
+import numpy as np
+import pytest
+
+import piezowing as pw
+from piezowing.build import build_model
+from piezowing.solvers.dynamic import simulate
+from piezowing.solvers.genalpha import GeneralizedAlpha, NewtonSettings
+from piezowing.solvers.static import solve_static
+
+
+@pytest.fixture(scope="module")
+def runs():
+    sa = build_model(pw.load_case("seed_wing_lco_harvesting")).arrays
+    st = solve_static(sa)
+    x0, v0 = st.x.copy(), st.v.copy()
+    v0[1:40:4] = 5.0  # twist rates of the ten elements (1/(m s))
+    out = {}
+    for b in (False, True):
+        out[b] = simulate(sa, x0, v0, 0.5, GeneralizedAlpha(1e-3, 0.9), NewtonSettings(rtol=1e-6, broyden=b),
+                          output_every=10)
+    return out
+
+
+def test_broyden_keeps_the_solution(runs):
+    plain, broy = runs[False], runs[True]
+    assert plain.complete and broy.complete
+    assert np.abs(plain.x[:, 1:40:4]).max() > 0.05  # the motion is large (twist strain, 1/m)
+    # both converge every step to rtol = 1e-6 on the rates; the different iteration paths leave
+    # differences of that order, which this violent motion grows over 500 steps to 1.6e-5 of the
+    # strain range (measured); 1e-4 bounds it with margin
+    scale = np.abs(plain.x[:, :40]).max()
+    assert np.abs(broy.x[:, :40] - plain.x[:, :40]).max() < 1e-4 * scale
+    v_scale = np.abs(plain.v[:, 40:50]).max()  # port voltages
+    assert np.abs(broy.v[:, 40:50] - plain.v[:, 40:50]).max() < 1e-4 * v_scale
+
+
+def test_broyden_saves_tangent_refreshes(runs):
+    plain, broy = runs[False], runs[True]
+    # measured 0.318 -> 0.220 refreshes per step (-31 %); a refresh costs ~40 residuals, an
+    # iteration one, so the iterations must not grow either
+    assert broy.tangent_refreshes < 0.8 * plain.tangent_refreshes, (broy.tangent_refreshes, plain.tangent_refreshes)
+    assert broy.newton_iterations <= plain.newton_iterations
