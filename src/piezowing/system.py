@@ -123,7 +123,31 @@ def signal(k, t, kind, par, tab_t, tab_v):
         return par[k, 3] + par[k, 0] * math.sin(2.0 * math.pi * par[k, 1] * t + par[k, 2])
     i0 = int(par[k, 0])
     i1 = int(par[k, 1])
-    return np.interp(t, tab_t[i0:i1], tab_v[i0:i1])
+    if t <= tab_t[i0]:
+        return tab_v[i0]
+    if t >= tab_t[i1 - 1]:
+        return tab_v[i1 - 1]
+    j = _segment(tab_t, i0, i1, t)
+    w = (t - tab_t[j - 1]) / (tab_t[j] - tab_t[j - 1])
+    return (1.0 - w) * tab_v[j - 1] + w * tab_v[j]
+
+
+@njit(cache=True)
+def _segment(tab_t, i0, i1, t):
+    """Index j with tab_t[j-1] <= t < tab_t[j] for tab_t[i0] < t < tab_t[i1-1] (bisection).
+
+    Written out instead of np.interp / np.searchsorted, whose compiled implementations cost
+    about 2 s of first-run compile time.
+    """
+    lo = i0
+    hi = i1 - 1
+    while hi - lo > 1:
+        mid = (lo + hi) // 2
+        if tab_t[mid] <= t:
+            lo = mid
+        else:
+            hi = mid
+    return hi
 
 
 @njit(cache=True)
@@ -141,7 +165,7 @@ def signal_rate(k, t, kind, par, tab_t, tab_v):
     i1 = int(par[k, 1])
     if t <= tab_t[i0] or t >= tab_t[i1 - 1]:
         return 0.0
-    j = np.searchsorted(tab_t[i0:i1], t, side="right") + i0
+    j = _segment(tab_t, i0, i1, t)
     return (tab_v[j] - tab_v[j - 1]) / (tab_t[j] - tab_t[j - 1])
 
 
@@ -471,28 +495,35 @@ def tangent_fd_into(S, j0, j1, x, v, a, t, lf, cx, cv, ca, xscale, sa):
     them when that is not enough.
     """
     ns = 4 * sa.lengths.shape[0]
-    r0 = residual(x, v, a, t, lf, sa)
     xp = x.copy()
     vp = v.copy()
     ap = a.copy()
-    for j in range(j0, j1):
-        # step sized on the largest of the three perturbations relative to its own scale; the
-        # residual does not depend on the coordinates of the first-order states (flux linkage,
-        # charge, inflow integral), whose size drifts with time, so only their scale counts
-        h = 0.0
-        if cx != 0.0:
-            xj = abs(x[j]) if j < ns else 0.0
-            h = 1.0e-7 * max(xj, xscale[j]) / cx
-        if ca != 0.0:
-            h = max(h, 1.0e-7 * abs(a[j]) / ca)
-        if cv != 0.0:
-            h = max(h, 1.0e-7 * abs(v[j]) / cv)
-        if cx == 0.0 and cv == 0.0:
-            h = 1.0 / ca  # dr/dA alone: the residual is linear in A, a unit step is exact
-        xp[j] = x[j] + cx * h
-        vp[j] = v[j] + cv * h
-        ap[j] = a[j] + ca * h
+    # one call site of the residual (pass j0 - 1 is the unperturbed one): the compiled tangent
+    # then holds one inlined copy of it, not two (first-run compile time)
+    r0 = np.empty(S.shape[0])
+    for j in range(j0 - 1, j1):
+        h = 1.0
+        if j >= j0:
+            # step sized on the largest of the three perturbations relative to its own scale;
+            # the residual does not depend on the coordinates of the first-order states (flux
+            # linkage, charge, inflow integral), whose size drifts with time: only their scale
+            h = 0.0
+            if cx != 0.0:
+                xj = abs(x[j]) if j < ns else 0.0
+                h = 1.0e-7 * max(xj, xscale[j]) / cx
+            if ca != 0.0:
+                h = max(h, 1.0e-7 * abs(a[j]) / ca)
+            if cv != 0.0:
+                h = max(h, 1.0e-7 * abs(v[j]) / cv)
+            if cx == 0.0 and cv == 0.0:
+                h = 1.0 / ca  # dr/dA alone: the residual is linear in A, a unit step is exact
+            xp[j] = x[j] + cx * h
+            vp[j] = v[j] + cv * h
+            ap[j] = a[j] + ca * h
         rp = residual(xp, vp, ap, t, lf, sa)
+        if j < j0:
+            r0[:] = rp
+            continue
         xp[j] = x[j]
         vp[j] = v[j]
         ap[j] = a[j]
