@@ -12,7 +12,7 @@ one machine would otherwise oversubscribe the cores. The same task function runs
 the serial path (``client=False``), so serial and parallel ensembles are bit-for-bit identical.
 
 Numba kernels are cached on disk; every worker process loads them from the cache at its first
-task (the first compile in a fresh environment takes 60-100 s, so warm the cache, e.g. with one
+task (the first compile in a fresh environment takes 30-60 s, so warm the cache, e.g. with one
 serial run, before timing).
 """
 
