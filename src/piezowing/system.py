@@ -486,7 +486,7 @@ def powers(x, v, a, t, sa):
 
 
 @njit(cache=True)
-def tangent_fd_into(S, j0, j1, x, v, a, t, lf, cx, cv, ca, xscale, sa):
+def tangent_fd_into(S, j0, j1, x, v, a, t, lf, cx, cv, ca, xscale, sa, skip_ext=False):
     """Columns ``j0:j1`` of the tangent ``cx dr/dX + cv dr/dV + ca dr/dA`` into ``S`` (in place).
 
     One-sided differences of the residual; the residual is O(ne), so the n columns cost
@@ -502,6 +502,8 @@ def tangent_fd_into(S, j0, j1, x, v, a, t, lf, cx, cv, ca, xscale, sa):
     # then holds one inlined copy of it, not two (first-run compile time)
     r0 = np.empty(S.shape[0])
     for j in range(j0 - 1, j1):
+        if skip_ext and j >= j0 and j < ns and j % 4 == 0:
+            continue
         h = 1.0
         if j >= j0:
             # step sized on the largest of the three perturbations relative to its own scale;

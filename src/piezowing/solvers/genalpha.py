@@ -192,15 +192,44 @@ def _record(x, v, a, t, h, W, p_prev, sa, out_t, out_x, out_v, out_a, out_e, i_o
 
 
 @njit(cache=True)
+def block_inverse(S, ns, Di, BDi, Sinv, full):
+    """Sinv = S^-1 by blocks: strains (first ``ns``) and the first-order states (the rest).
+
+    With S = [[A, B], [C, D]], the inverse of D and B D^-1 are kept from the last ``full``
+    call; a refresh of the strain columns (A, C) then costs the 40 x 40 Schur complement
+    Z = A - B D^-1 C and five products, about a third of a full inversion. Returns False when
+    a block is singular.
+    """
+    n = S.shape[0]
+    try:
+        if ns == n:
+            Sinv[:, :] = np.linalg.inv(S)
+            return True
+        if full:
+            Di[:, :] = np.linalg.inv(np.ascontiguousarray(S[ns:, ns:]))
+            BDi[:, :] = np.ascontiguousarray(S[:ns, ns:]) @ Di
+        C = np.ascontiguousarray(S[ns:, :ns])
+        Zi = np.linalg.inv(np.ascontiguousarray(S[:ns, :ns]) - BDi @ C)
+        DCZ = (Di @ C) @ Zi
+        Sinv[:ns, :ns] = Zi
+        Sinv[:ns, ns:] = -(Zi @ BDi)
+        Sinv[ns:, :ns] = -DCZ
+        Sinv[ns:, ns:] = Di + DCZ @ BDi
+    except Exception:  # noqa: BLE001 - numba: LinAlgError on a singular block
+        return False
+    return True
+
+
+@njit(cache=True)
 def march(x, v, a, at, t, h, n_steps, out_every, am, af, beta, gamma, rtol, max_iter, contraction,
-          refresh_after, atol, xscale, S, Sinv, W, p_prev, sa, out_t, out_x, out_v, out_a, out_e, i_out,
-          block_start, predictor, a_hist, broyden):
+          refresh_after, atol, xscale, S, Sinv, Di, BDi, W, p_prev, sa, out_t, out_x, out_v, out_a, out_e,
+          i_out, block_start, predictor, a_hist, broyden):
     """Advance ``n_steps`` steps in place. Returns (status, steps_done, t, i_out, n_refresh, n_iter).
 
     status: 0 ok, 1 Newton failed, 2 non-finite state.
     ``W`` accumulates (W_ext, W_damp, W_load, W_source) by the trapezoidal rule; ``p_prev``
     holds the powers at the start of the step. ``S`` holds the current tangent and ``Sinv`` its
-    inverse; a routine refresh and the first retry of a step recompute the strain columns of
+    inverse (``Di``, ``BDi``: the blocks :func:`block_inverse` keeps); a routine refresh and the first retry of a step recompute the strain columns of
     ``S`` (the part that follows the configuration), the second retry all of them.
     """
     n = x.shape[0]
@@ -242,13 +271,9 @@ def march(x, v, a, at, t, h, n_steps, out_every, am, af, beta, gamma, rtol, max_
                 x1 = x + h * v + h * h * (0.5 - beta) * at + h * h * beta * at1
                 v1 = v + h * (1.0 - gamma) * at + h * gamma * at1
                 # routine refresh and first retry: the strain columns; second retry: every column
-                tangent_fd_into(S, 0, ns if attempt < 2 else n, x1, v1, a1, t1, 1.0, cx, cv, 1.0, xscale, sa)
-                singular = False
-                try:
-                    Sinv[:, :] = np.linalg.inv(S)
-                except Exception:  # noqa: BLE001 - numba: LinAlgError on a singular tangent
-                    singular = True
-                if singular:
+                tangent_fd_into(S, 0, ns if attempt < 2 else n, x1, v1, a1, t1, 1.0, cx, cv, 1.0, xscale, sa,
+                                attempt < 2)
+                if not block_inverse(S, ns, Di, BDi, Sinv, attempt == 2):
                     return 1, step, t, i_out, n_refresh, n_iter_total
                 n_refresh += 1
                 need_refresh = False
