@@ -5,7 +5,8 @@
 
 Columns: case, steps, wall time, time per step, time per simulated second, peak memory (max RSS of
 this process so far), and the speed-up over the solve_ivp (BDF) reference path run on the same
-model over a short window, with both errors against a fine-step generalized-alpha solution.
+model over a short window at matched accuracy (generalized-alpha's step refined until its error
+is at most BDF's), with the errors against a fine-step generalized-alpha solution.
 Start-up is measured in subprocesses: with an empty Numba cache (fresh) and with the cache warm.
 """
 
@@ -84,17 +85,31 @@ def row(name, r, t_sim, ref=None):
 
 
 def reference_comparison(sa, x0, v0, window, dt):
-    n_fine = int(round(window / (dt / 20)))
-    fine = simulate(sa, x0, v0, window, GeneralizedAlpha(dt / 20, 0.9), NewtonSettings(rtol=1e-10),
+    """Speed-up over the solve_ivp (BDF) reference path over a short window, at matched accuracy.
+
+    Errors: tip deflection at the window's end against generalized-alpha at dt/128 (rtol 1e-10).
+    The BDF run (rtol 1e-4) sets the accuracy; the generalized-alpha step is halved (second-order
+    scheme) until its error is no larger, and that run is timed against BDF. The speed-up at the
+    paper's step (a less accurate run) is reported beside it.
+    """
+    n_fine = int(round(window / (dt / 128)))
+    fine = simulate(sa, x0, v0, window, GeneralizedAlpha(dt / 128, 0.9), NewtonSettings(rtol=1e-10),
                     output_every=n_fine)
     zf = tip_z(sa, fine.x[-1])
     ga = simulate(sa, x0, v0, window, GeneralizedAlpha(dt, 0.9), NewtonSettings())
+    e_ga = abs(tip_z(sa, ga.x[-1]) - zf)
     t0 = time.perf_counter()
     _, xr, _ = integrate_reference_coupled(sa, x0, v0, window, rtol=1e-4, atol=1e-7)
     ref_wall = time.perf_counter() - t0
+    e_ref = abs(tip_z(sa, xr[-1]) - zf)
+    h, run, e = dt, ga, e_ga
+    while e > e_ref and h > dt / 32:
+        h /= 2
+        run = simulate(sa, x0, v0, window, GeneralizedAlpha(h, 0.9), NewtonSettings())
+        e = abs(tip_z(sa, run.x[-1]) - zf)
     return {"ref_window_s": window, "ref_wall_per_sim_s": ref_wall / window,
-            "speedup_vs_reference": (ref_wall / window) / (ga.wall_s / window),
-            "ga_tip_error_m": abs(tip_z(sa, ga.x[-1]) - zf), "ref_tip_error_m": abs(tip_z(sa, xr[-1]) - zf)}
+            "speedup_vs_reference": ref_wall / ga.wall_s, "ga_tip_error_m": e_ga, "ref_tip_error_m": e_ref,
+            "matched_dt_s": h, "matched_tip_error_m": e, "speedup_at_matched_accuracy": ref_wall / run.wall_s}
 
 
 def main():
@@ -198,8 +213,9 @@ def main():
     print(hdr)
     for d in rows:
         print(f"{d['case']:45s} {d.get('steps', ''):>8} {d['wall_s']:8.2f} {d.get('us_per_step', float('nan')):9.1f} "
-              f"{d.get('wall_per_sim_s', float('nan')):8.3f} {d['peak_rss_MB']:7.0f} {d.get('speedup_vs_reference', float('nan')):9.1f}")
-        for k in ("ga_tip_error_m", "ref_tip_error_m", "flutter_speed_m_s", "parallel_over_serial",
+              f"{d.get('wall_per_sim_s', float('nan')):8.3f} {d['peak_rss_MB']:7.0f} {d.get('speedup_at_matched_accuracy', float('nan')):9.1f}")
+        for k in ("speedup_vs_reference", "ga_tip_error_m", "ref_tip_error_m", "matched_dt_s", "matched_tip_error_m",
+                  "speedup_at_matched_accuracy", "flutter_speed_m_s", "parallel_over_serial",
                   "cold_parallel_over_serial", "cluster_start_s", "f1_hz"):
             if k in d:
                 print(f"{'':45s} {k} = {d[k]}")
