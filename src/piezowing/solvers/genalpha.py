@@ -122,28 +122,35 @@ def _newton(x1, v1, a1, t1, cx, cv, Sinv, atol, rtol, vref, max_iter, contractio
     """
     n = x1.shape[0]
     prev_err = 1e300
-    r_old = np.empty(n)
     s_old = np.empty(n)
     for it in range(max_iter):
         r = residual(x1, v1, a1, t1, 1.0, sa)
+        g = Sinv @ r
         if broyden and it > 0:
-            y = r - r_old
-            hy = Sinv @ y
+            # secant pair (s, y = r - r_old); the matrix that produced s gives Sinv r_old = -s,
+            # so Sinv y = g + s and the update u w^T has u = (s - Sinv y) / den = -g / den
             den = 0.0
             nh = 0.0
             ns_ = 0.0
             for i in range(n):
-                den += s_old[i] * hy[i]
-                nh += hy[i] * hy[i]
+                hy_i = g[i] + s_old[i]
+                den += s_old[i] * hy_i
+                nh += hy_i * hy_i
                 ns_ += s_old[i] * s_old[i]
             if abs(den) > 1e-8 * math.sqrt(nh * ns_):
                 w = s_old @ Sinv
+                wr = 0.0
+                for j in range(n):
+                    wr += w[j] * r[j]
                 for i in range(n):
-                    u_i = (s_old[i] - hy[i]) / den
+                    u_i = -g[i] / den
                     for j in range(n):
                         Sinv[i, j] += u_i * w[j]
-        da = -(Sinv @ r)
-        r_old[:] = r
+                # (Sinv + u w^T) r = g + u (w . r)
+                f = 1.0 - wr / den
+                for i in range(n):
+                    g[i] *= f
+        da = -g
         s_old[:] = da
         a1 += da
         x1 += cx * da
