@@ -87,13 +87,14 @@ def row(name, r, t_sim, ref=None):
 def reference_comparison(sa, x0, v0, window, dt):
     """Speed-up over the solve_ivp (BDF) reference path over a short window, at matched accuracy.
 
-    Errors: tip deflection at the window's end against generalized-alpha at dt/128 (rtol 1e-10).
-    The BDF run (rtol 1e-4) sets the accuracy; the generalized-alpha step is halved (second-order
-    scheme) until its error is no larger, and that run is timed against BDF. The speed-up at the
-    paper's step (a less accurate run) is reported beside it.
+    Errors: tip deflection at the window's end against generalized-alpha at dt/512 (rtol 1e-10).
+    BDF (rtol 1e-4) sets the accuracy; generalized-alpha's step is halved (down to dt/256) until
+    its error is no larger, and that run is timed against BDF. (Loosening BDF instead does not
+    pay: at rtol 1e-2 it ran for more than 15 min on the 0.2 s window.) The speed-up at the
+    paper's step, a less accurate run, is reported beside it.
     """
-    n_fine = int(round(window / (dt / 128)))
-    fine = simulate(sa, x0, v0, window, GeneralizedAlpha(dt / 128, 0.9), NewtonSettings(rtol=1e-10),
+    n_fine = int(round(window / (dt / 512)))
+    fine = simulate(sa, x0, v0, window, GeneralizedAlpha(dt / 512, 0.9), NewtonSettings(rtol=1e-10),
                     output_every=n_fine)
     zf = tip_z(sa, fine.x[-1])
     ga = simulate(sa, x0, v0, window, GeneralizedAlpha(dt, 0.9), NewtonSettings())
@@ -103,13 +104,14 @@ def reference_comparison(sa, x0, v0, window, dt):
     ref_wall = time.perf_counter() - t0
     e_ref = abs(tip_z(sa, xr[-1]) - zf)
     h, run, e = dt, ga, e_ga
-    while e > e_ref and h > dt / 32:
+    while e > e_ref and h > dt / 256:
         h /= 2
-        run = simulate(sa, x0, v0, window, GeneralizedAlpha(h, 0.9), NewtonSettings())
+        run = simulate(sa, x0, v0, window, GeneralizedAlpha(h, 0.9), NewtonSettings(rtol=1e-8))
         e = abs(tip_z(sa, run.x[-1]) - zf)
     return {"ref_window_s": window, "ref_wall_per_sim_s": ref_wall / window,
             "speedup_vs_reference": ref_wall / ga.wall_s, "ga_tip_error_m": e_ga, "ref_tip_error_m": e_ref,
-            "matched_dt_s": h, "matched_tip_error_m": e, "speedup_at_matched_accuracy": ref_wall / run.wall_s}
+            "matched_dt_s": h, "matched_tip_error_m": e, "accuracy_matched": bool(e <= e_ref),
+            "speedup_at_matched_accuracy": ref_wall / run.wall_s}
 
 
 def main():
@@ -168,12 +170,13 @@ def main():
 
     ec = pw.load_case(seed_gust_case("weak", seed=0, t_end_s=3.0 if q else 30.0))
     seeds = list(range(4 if q else 16))
+    keep = ["voltage", "tip_position"]  # what the Table 4 study keeps (studies/gusts.table4)
     t0 = time.perf_counter()
-    run_ensemble(ec, seeds, client=False, progress=False)
+    run_ensemble(ec, seeds, client=False, progress=False, keep=keep)
     serial = time.perf_counter() - t0
     # cold: the call starts its own LocalCluster (worker start and kernel loading included)
     t0 = time.perf_counter()
-    run_ensemble(ec, seeds, n_workers=2, progress=False)
+    run_ensemble(ec, seeds, n_workers=2, progress=False, keep=keep)
     par_cold = time.perf_counter() - t0
     # warm: a cluster started (and its workers' kernels loaded) once, as for a sweep of ensembles
     from distributed import Client, LocalCluster
@@ -184,7 +187,7 @@ def main():
         client.run(_warm_worker)
         start = time.perf_counter() - t0
         t0 = time.perf_counter()
-        run_ensemble(ec, seeds, client=client, progress=False)
+        run_ensemble(ec, seeds, client=client, progress=False, keep=keep)
         par = time.perf_counter() - t0
     rows.append({"case": f"{len(seeds)}-member gust ensemble, 2 workers", "wall_s": par, "serial_s": serial,
                  "parallel_over_serial": par / serial, "cold_wall_s": par_cold,
@@ -214,8 +217,9 @@ def main():
     for d in rows:
         print(f"{d['case']:45s} {d.get('steps', ''):>8} {d['wall_s']:8.2f} {d.get('us_per_step', float('nan')):9.1f} "
               f"{d.get('wall_per_sim_s', float('nan')):8.3f} {d['peak_rss_MB']:7.0f} {d.get('speedup_at_matched_accuracy', float('nan')):9.1f}")
-        for k in ("speedup_vs_reference", "ga_tip_error_m", "ref_tip_error_m", "matched_dt_s", "matched_tip_error_m",
-                  "speedup_at_matched_accuracy", "flutter_speed_m_s", "parallel_over_serial",
+        for k in ("speedup_vs_reference", "ga_tip_error_m", "ref_tip_error_m", "matched_dt_s",
+                  "matched_tip_error_m", "accuracy_matched", "speedup_at_matched_accuracy", "flutter_speed_m_s",
+                  "parallel_over_serial",
                   "cold_parallel_over_serial", "cluster_start_s", "f1_hz"):
             if k in d:
                 print(f"{'':45s} {k} = {d[k]}")
