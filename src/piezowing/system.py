@@ -490,9 +490,10 @@ def tangent_fd_into(S, j0, j1, x, v, a, t, lf, cx, cv, ca, xscale, sa, skip_ext=
     """Columns ``j0:j1`` of the tangent ``cx dr/dX + cv dr/dV + ca dr/dA`` into ``S`` (in place).
 
     One-sided differences of the residual; the residual is O(ne), so the n columns cost
-    O(ne^2). The time integrator reuses the tangent over many steps, refreshes only the strain
-    columns (where the configuration dependence lives) when Newton slows down, and all of
-    them when that is not enough.
+    O(ne^2). The time integrator reuses the tangent over many steps, refreshes only the twist
+    and bending columns (``skip_ext`` skips the extension columns, which ``EA`` dominates: the
+    configuration dependence lives in the others) when Newton slows down, and all of them when
+    that is not enough.
     """
     ns = 4 * sa.lengths.shape[0]
     xp = x.copy()

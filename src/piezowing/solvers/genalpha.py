@@ -236,8 +236,9 @@ def march(x, v, a, at, t, h, n_steps, out_every, am, af, beta, gamma, rtol, max_
     status: 0 ok, 1 Newton failed, 2 non-finite state.
     ``W`` accumulates (W_ext, W_damp, W_load, W_source) by the trapezoidal rule; ``p_prev``
     holds the powers at the start of the step. ``S`` holds the current tangent and ``Sinv`` its
-    inverse (``Di``, ``BDi``: the blocks :func:`block_inverse` keeps); a routine refresh and the first retry of a step recompute the strain columns of
-    ``S`` (the part that follows the configuration), the second retry all of them.
+    inverse (``Di``, ``BDi``: the blocks :func:`block_inverse` keeps); a routine refresh and the
+    first retry of a step recompute the twist and bending columns of ``S`` (the part that follows
+    the configuration), the second retry all of them.
     """
     n = x.shape[0]
     ns = 4 * sa.lengths.shape[0]
@@ -277,7 +278,7 @@ def march(x, v, a, at, t, h, n_steps, out_every, am, af, beta, gamma, rtol, max_
                 at1 = ((1.0 - af) * a1 + af * a - am * at) / (1.0 - am)
                 x1 = x + h * v + h * h * (0.5 - beta) * at + h * h * beta * at1
                 v1 = v + h * (1.0 - gamma) * at + h * gamma * at1
-                # routine refresh and first retry: the strain columns; second retry: every column
+                # routine refresh and first retry: twist and bending columns; second retry: all
                 tangent_fd_into(S, 0, ns if attempt < 2 else n, x1, v1, a1, t1, 1.0, cx, cv, 1.0, xscale, sa,
                                 attempt < 2)
                 if not block_inverse(S, ns, Di, BDi, Sinv, attempt == 2):
