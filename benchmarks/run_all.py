@@ -171,9 +171,8 @@ def main():
     ec = pw.load_case(seed_gust_case("weak", seed=0, t_end_s=3.0 if q else 30.0))
     seeds = list(range(4 if q else 16))
     keep = ["voltage", "tip_position"]  # what the Table 4 study keeps (studies/gusts.table4)
-    t0 = time.perf_counter()
-    run_ensemble(ec, seeds, client=False, progress=False, keep=keep)
-    serial = time.perf_counter() - t0
+    reps = 1 if q else 2  # serial and warm-parallel timings alternate; the minimum of each is kept
+    serials, pars = [], []
     # cold: the call starts its own LocalCluster (worker start and kernel loading included)
     t0 = time.perf_counter()
     run_ensemble(ec, seeds, n_workers=2, progress=False, keep=keep)
@@ -186,9 +185,14 @@ def main():
             Client(cl) as client:
         client.run(_warm_worker)
         start = time.perf_counter() - t0
-        t0 = time.perf_counter()
-        run_ensemble(ec, seeds, client=client, progress=False, keep=keep)
-        par = time.perf_counter() - t0
+        for _ in range(reps):
+            t0 = time.perf_counter()
+            run_ensemble(ec, seeds, client=False, progress=False, keep=keep)
+            serials.append(time.perf_counter() - t0)
+            t0 = time.perf_counter()
+            run_ensemble(ec, seeds, client=client, progress=False, keep=keep)
+            pars.append(time.perf_counter() - t0)
+    serial, par = min(serials), min(pars)
     rows.append({"case": f"{len(seeds)}-member gust ensemble, 2 workers", "wall_s": par, "serial_s": serial,
                  "parallel_over_serial": par / serial, "cold_wall_s": par_cold,
                  "cold_parallel_over_serial": par_cold / serial, "cluster_start_s": start,
