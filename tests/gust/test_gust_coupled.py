@@ -93,11 +93,14 @@ def rigid_lift():
                 kussner=_convolve(t, w, kussner_sears), peak=np.abs(qs).max(), tip=np.abs(res.x[:, :ns]).max())
 
 
+def _dev(r, a, b):
+    """Largest difference of two lift histories of ``r``, relative to the quasi-steady peak."""
+    return np.abs(r[a] - r[b]).max() / r["peak"]
+
+
 def test_peters_section_reference_is_wagner_type(rigid_lift):
     r = rigid_lift
-    d_w = np.abs(r["peters"] - r["wagner"]).max() / r["peak"]
-    d_k = np.abs(r["peters"] - r["kussner"]).max() / r["peak"]
-    d_wk = np.abs(r["wagner"] - r["kussner"]).max() / r["peak"]
+    d_w, d_k, d_wk = _dev(r, "peters", "wagner"), _dev(r, "peters", "kussner"), _dev(r, "wagner", "kussner")
     print(f"\n[a] Peters N={N_INFLOW} section, downwash-rate forced: |.-Wagner|/peak = {d_w:.4f}, "
           f"|.-Kussner|/peak = {d_k:.4f}; |Wagner-Kussner|/peak = {d_wk:.4f}")
     # N = 6 finite states approximate Wagner to < 1 % of the peak (measured 0.0085)
@@ -121,9 +124,7 @@ def test_rigid_wing_gust_lift_bounds(rigid_lift):
 
 def test_rigid_wing_gust_lift_matches_wagner(rigid_lift):
     r = rigid_lift
-    d_w = np.abs(r["lift"] - r["wagner"]).max() / r["peak"]
-    d_k = np.abs(r["lift"] - r["kussner"]).max() / r["peak"]
-    d_q = np.abs(r["lift"] - r["qs"]).max() / r["peak"]
+    d_w, d_k, d_q = _dev(r, "lift", "wagner"), _dev(r, "lift", "kussner"), _dev(r, "lift", "qs")
     print(f"\n[a] coupled model N={N_INFLOW}: |model-Wagner|/peak = {d_w:.4f}, |model-Kussner|/peak = {d_k:.4f}, "
           f"|model-quasi-steady|/peak = {d_q:.2e}")
     # asserted against Wagner (not Kussner): the model applies the gust as a chord-uniform downwash,

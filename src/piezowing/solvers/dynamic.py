@@ -11,7 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..system import PORT_PRESCRIBED, SystemArrays, mass_columns, powers, residual, signal, sizes
+from ..system import PORT_PRESCRIBED, SystemArrays, mass_columns, powers, residual, signal, sizes, tangent_fd_into
 from .common import SolverError, block_scales, rate_atol, single_thread_blas
 from .genalpha import PREDICTORS, GeneralizedAlpha, NewtonSettings, StepControl, block_inverse, march, march_adaptive
 
@@ -132,11 +132,9 @@ def simulate(sa: SystemArrays, x0: np.ndarray, v0: np.ndarray, t_end_s: float,
                 m = min(chunk, n_steps - done)
                 # the first chunk builds the tangent; the loop decides later refreshes itself
                 if first:
-                    from ..system import tangent_fd
-
                     bp = beta * (1 - af) / (1 - am)
                     gp = gamma * (1 - af) / (1 - am)
-                    S[:, :] = tangent_fd(x, v, a, t, 1.0, bp * h * h, gp * h, 1.0, xs, sa)
+                    tangent_fd_into(S, 0, n, x, v, a, t, 1.0, bp * h * h, gp * h, 1.0, xs, sa)
                     if not block_inverse(S, ns, Di, BDi, Sinv, True):
                         raise SolverError("the tangent at the initial state is singular (check supports and circuits)")
                     first = False

@@ -72,8 +72,9 @@ class NewtonSettings:
 
     ``rtol`` and the per-block absolute tolerances act on the rate increments (strain rate,
     voltage, current, inflow) of each iteration, through their weighted RMS norm; the relative
-    part is taken against the largest rate of the component's block. The tangent is refreshed when an iteration contracts the
-    error by less than ``contraction`` or when a step needs more than ``refresh_after`` iterations.
+    part is taken against the largest rate of the component's block. The tangent is refreshed
+    when an iteration contracts the error by less than ``contraction`` or when a step needs more
+    than ``refresh_after`` iterations; ``broyden`` updates the stored inverse between refreshes.
     """
 
     rtol: float = 1e-7
@@ -81,7 +82,7 @@ class NewtonSettings:
     atol_voltage_V: float = 1e-7
     atol_current_A: float = 1e-10
     atol_inflow_m_s: float = 1e-7
-    # lazy refresh: a tangent refresh costs ~40 residuals, an iteration one; on the violent
+    # lazy refresh: a tangent refresh costs ~30 residuals, an iteration one; on the violent
     # limit cycle of the seed wing these values take 20 % less time than (12, 0.9, 8)
     max_iter: int = 20
     contraction: float = 0.95
@@ -272,12 +273,12 @@ def march(x, v, a, at, t, h, n_steps, out_every, am, af, beta, gamma, rtol, max_
         v1 = np.empty(n)
         it_used = 0
         for attempt in range(3):
+            if attempt > 0:
+                a1[:] = a_pred  # a retry starts again from the predictor, with a fresh tangent
+            at1 = ((1.0 - af) * a1 + af * a - am * at) / (1.0 - am)
+            x1 = x + h * v + h * h * (0.5 - beta) * at + h * h * beta * at1
+            v1 = v + h * (1.0 - gamma) * at + h * gamma * at1
             if need_refresh or attempt > 0:
-                if attempt > 0:
-                    a1[:] = a_pred  # a retry starts again from the predictor, with a fresh tangent
-                at1 = ((1.0 - af) * a1 + af * a - am * at) / (1.0 - am)
-                x1 = x + h * v + h * h * (0.5 - beta) * at + h * h * beta * at1
-                v1 = v + h * (1.0 - gamma) * at + h * gamma * at1
                 # routine refresh and first retry: twist and bending columns; second retry: all
                 tangent_fd_into(S, 0, ns if attempt < 2 else n, x1, v1, a1, t1, 1.0, cx, cv, 1.0, xscale, sa,
                                 attempt < 2)
@@ -285,9 +286,6 @@ def march(x, v, a, at, t, h, n_steps, out_every, am, af, beta, gamma, rtol, max_
                     return 1, step, t, i_out, n_refresh, n_iter_total
                 n_refresh += 1
                 need_refresh = False
-            at1 = ((1.0 - af) * a1 + af * a - am * at) / (1.0 - am)
-            x1 = x + h * v + h * h * (0.5 - beta) * at + h * h * beta * at1
-            v1 = v + h * (1.0 - gamma) * at + h * gamma * at1
             # the last retry is plain modified Newton on the full fresh tangent (the robust fallback)
             converged, it_used = _newton(x1, v1, a1, t1, cx, cv, Sinv, atol, rtol, vref, max_iter, contraction,
                                          broyden and attempt < 2, sa)
