@@ -73,7 +73,7 @@ def test_partial_refresh_fills_only_the_named_columns(lco_state):
     xs = block_scales(sa)
     full = tangent_fd(x, v, a, 0.0, 1.0, cx, cv, 1.0, xs, sa)
     S = np.full_like(full, 7.0)
-    tangent_fd_into(S, 0, ns, x, v, a, 0.0, 1.0, cx, cv, 1.0, xs, sa)
+    tangent_fd_into(S, ns, x, v, a, 0.0, 1.0, cx, cv, 1.0, xs, sa, False)
     np.testing.assert_array_equal(S[:, :ns], full[:, :ns])  # same arithmetic: bit-identical
     assert np.all(S[:, ns:] == 7.0)
 

@@ -342,7 +342,7 @@ Gust = Annotated[Union[ContinuousGust, OneMinusCosineGust, TableGust], Field(dis
 # analyses
 # --------------------------------------------------------------------------------------------
 class NewtonOptions(_Strict):
-    rtol: float = Field(1e-6, gt=0, lt=1, description="relative tolerance on rate increments")
+    rtol: float = Field(1e-5, gt=0, lt=1, description="relative tolerance on rate increments (of the largest rate of each block)")
     atol_strain_rate: float = Field(1e-8, gt=0, description="absolute tolerance on strain rates (1/s, 1/(m s))")
     atol_voltage_V: float = Field(1e-7, gt=0)
     atol_current_A: float = Field(1e-10, gt=0)

@@ -30,13 +30,8 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
-from .beam.kinematics import adjoint, forward, inertial_forces, kinetic_energy
+from .beam.kinematics import adjoint, forward, inertial_forces
 
-
-@njit(cache=True)
-def kinetic_energy_cross(Ha, Hb, lengths, mass_sec):
-    """1/2 ha^T M hb."""
-    return 0.5 * np.sum(inertial_forces(Hb, lengths, mass_sec) * Ha)
 
 PORT_NETWORK = 0
 PORT_PRESCRIBED = 1
@@ -185,13 +180,13 @@ def _add_moment(Fn, Hn, m0, m1, m2, scale):
 
 
 @njit(cache=True)
-def _global(Hn, vec, off, follower):
-    """Vector ``vec[off:off+3]`` in B; for a follower load its components are in the local frame."""
+def _global(Hn, c0, c1, c2, follower):
+    """Vector (c0, c1, c2) in B; for a follower load its components are in the local frame."""
     if follower == 0:
-        return vec[off], vec[off + 1], vec[off + 2]
-    g0 = vec[off] * Hn[1, 0] + vec[off + 1] * Hn[2, 0] + vec[off + 2] * Hn[3, 0]
-    g1 = vec[off] * Hn[1, 1] + vec[off + 1] * Hn[2, 1] + vec[off + 2] * Hn[3, 1]
-    g2 = vec[off] * Hn[1, 2] + vec[off + 1] * Hn[2, 2] + vec[off + 2] * Hn[3, 2]
+        return c0, c1, c2
+    g0 = c0 * Hn[1, 0] + c1 * Hn[2, 0] + c2 * Hn[3, 0]
+    g1 = c0 * Hn[1, 1] + c1 * Hn[2, 1] + c2 * Hn[3, 1]
+    g2 = c0 * Hn[1, 2] + c1 * Hn[2, 2] + c2 * Hn[3, 2]
     return g0, g1, g2
 
 
@@ -227,8 +222,9 @@ def external_forces(t, lf, H, sa):
     for i in range(sa.pl_node.shape[0]):
         n = sa.pl_node[i]
         s = lf * signal(sa.pl_sig[i], t, sa.sig_kind, sa.sig_par, sa.sig_t, sa.sig_v)
-        f0, f1, f2 = _global(H[n], sa.pl_vec[i], 0, sa.pl_follower[i])
-        m0, m1, m2 = _global(H[n], sa.pl_vec[i], 3, sa.pl_follower[i])
+        pv = sa.pl_vec[i]
+        f0, f1, f2 = _global(H[n], pv[0], pv[1], pv[2], sa.pl_follower[i])
+        m0, m1, m2 = _global(H[n], pv[3], pv[4], pv[5], sa.pl_follower[i])
         F[n, 0, 0] += f0 * s
         F[n, 0, 1] += f1 * s
         F[n, 0, 2] += f2 * s
@@ -241,10 +237,11 @@ def external_forces(t, lf, H, sa):
             continue
         le = sa.lengths[e]
         fol = sa.dl_follower[i]
+        dv = sa.dl_vec[i]
         for m_ in range(3):
             nm = 3 * e + m_
-            f0, f1, f2 = _global(H[nm], sa.dl_vec[i], 0, fol)
-            m0, m1, m2 = _global(H[nm], sa.dl_vec[i], 3, fol)
+            f0, f1, f2 = _global(H[nm], dv[0], dv[1], dv[2], fol)
+            m0, m1, m2 = _global(H[nm], dv[3], dv[4], dv[5], fol)
             has_m = m0 != 0.0 or m1 != 0.0 or m2 != 0.0
             for k in range(3):
                 w = _WCONS[k, m_] * le * s
@@ -380,18 +377,26 @@ def residual(x, v, a, t, lf, sa):
     epsd = v[:ns]
     epsdd = a[:ns]
     H, Hd, Hdd, Es, Ap = forward(eps, epsd, epsdd, sa.lengths, sa.joints, sa.h_root)
-    if np.any(sa.mass_damping != 0.0):
-        for e in range(ne):
-            al = sa.mass_damping[e]
-            if al != 0.0:
-                for k in range(3):
-                    Hdd[3 * e + k] += al * Hd[3 * e + k]
+    # (explicit loops instead of array expressions throughout: each of those compiles to a
+    # kernel of its own, which adds up to seconds of first-run compile time)
+    for e in range(ne):
+        al = sa.mass_damping[e]
+        if al != 0.0:
+            for k in range(3):
+                for i in range(4):
+                    for j in range(3):
+                        Hdd[3 * e + k, i, j] += al * Hd[3 * e + k, i, j]
     Fi = inertial_forces(Hdd, sa.lengths, sa.mass_sec)
     Fe = external_forces(t, lf, H, sa)
     if nin > 0:
         aero_strips(t, H, Hd, Hdd, v[i_in:], a[i_in:], sa, Fe, r[i_in:])
-    gen = adjoint(eps, Fi - Fe, H, Es, Ap, sa.lengths, sa.joints)
-    r[:ns] = gen
+    for m in range(3 * ne):
+        for i in range(4):
+            for j in range(3):
+                Fi[m, i, j] -= Fe[m, i, j]
+    gen = adjoint(eps, Fi, H, Es, Ap, sa.lengths, sa.joints)
+    for i in range(ns):
+        r[i] = gen[i]
     # stiffness and damping (element K_e = l_e K_s)
     de = eps - sa.eps0
     for e in range(ne):
@@ -439,21 +444,30 @@ def powers(x, v, a, t, sa):
     eps = x[:ns]
     epsd = v[:ns]
     H, Hd, Hdd, _, _ = forward(eps, epsd, a[:ns], sa.lengths, sa.joints, sa.h_root)
-    T = kinetic_energy(Hd, sa.lengths, sa.mass_sec)
     nin = sa.strip_b.shape[0] * sa.infl_b.shape[0]
     i_in = ns + npo + nrl
+    # T = 1/2 hdot^T M hdot and the mass-proportional damping power alpha hdot^T M hdot, from
+    # one product M hdot (loops rather than array expressions: first-run compile time)
+    Fm = inertial_forces(Hd, sa.lengths, sa.mass_sec)
+    T = 0.0
     p_mass_damp = 0.0
-    if np.any(sa.mass_damping != 0.0):
-        Hw = Hd.copy()
-        for e in range(ne):
-            for k in range(3):
-                Hw[3 * e + k] *= sa.mass_damping[e]
-        p_mass_damp = 2.0 * kinetic_energy_cross(Hd, Hw, sa.lengths, sa.mass_sec)
+    for e in range(ne):
+        te = 0.0
+        for k in range(3):
+            for i in range(4):
+                for j in range(3):
+                    te += Fm[3 * e + k, i, j] * Hd[3 * e + k, i, j]
+        T += 0.5 * te
+        p_mass_damp += sa.mass_damping[e] * te
     Fe = external_forces(t, 1.0, H, sa)
     if nin > 0:
         r_dummy = np.zeros(nin)
         aero_strips(t, H, Hd, Hdd, v[i_in:], a[i_in:], sa, Fe, r_dummy)
-    p_ext = np.sum(Fe * Hd)
+    p_ext = 0.0
+    for m in range(3 * ne):
+        for i in range(4):
+            for j in range(3):
+                p_ext += Fe[m, i, j] * Hd[m, i, j]
     de = eps - sa.eps0
     U = 0.0
     p_damp = 0.0
@@ -486,8 +500,8 @@ def powers(x, v, a, t, sa):
 
 
 @njit(cache=True)
-def tangent_fd_into(S, j0, j1, x, v, a, t, lf, cx, cv, ca, xscale, sa, skip_ext=False):
-    """Columns ``j0:j1`` of the tangent ``cx dr/dX + cv dr/dV + ca dr/dA`` into ``S`` (in place).
+def tangent_fd_into(S, j1, x, v, a, t, lf, cx, cv, ca, xscale, sa, skip_ext):
+    """Columns ``0:j1`` of the tangent ``cx dr/dX + cv dr/dV + ca dr/dA`` into ``S`` (in place).
 
     One-sided differences of the residual; the residual is O(ne), so the n columns cost
     O(ne^2). The time integrator reuses the tangent over many steps, refreshes only the twist
@@ -499,14 +513,14 @@ def tangent_fd_into(S, j0, j1, x, v, a, t, lf, cx, cv, ca, xscale, sa, skip_ext=
     xp = x.copy()
     vp = v.copy()
     ap = a.copy()
-    # one call site of the residual (pass j0 - 1 is the unperturbed one): the compiled tangent
+    # one call site of the residual (pass -1 is the unperturbed one): the compiled tangent
     # then holds one inlined copy of it, not two (first-run compile time)
     r0 = np.empty(S.shape[0])
-    for j in range(j0 - 1, j1):
-        if skip_ext and j >= j0 and j < ns and j % 4 == 0:
+    for j in range(-1, j1):
+        if skip_ext and j >= 0 and j < ns and j % 4 == 0:
             continue
         h = 1.0
-        if j >= j0:
+        if j >= 0:
             # step sized on the largest of the three perturbations relative to its own scale;
             # the residual does not depend on the coordinates of the first-order states (flux
             # linkage, charge, inflow integral), whose size drifts with time: only their scale
@@ -524,7 +538,7 @@ def tangent_fd_into(S, j0, j1, x, v, a, t, lf, cx, cv, ca, xscale, sa, skip_ext=
             vp[j] = v[j] + cv * h
             ap[j] = a[j] + ca * h
         rp = residual(xp, vp, ap, t, lf, sa)
-        if j < j0:
+        if j < 0:
             r0[:] = rp
             continue
         xp[j] = x[j]
@@ -538,7 +552,7 @@ def tangent_fd(x, v, a, t, lf, cx, cv, ca, xscale, sa):
     """The whole tangent ``cx dr/dX + cv dr/dV + ca dr/dA`` (see :func:`tangent_fd_into`)."""
     n = x.shape[0]
     S = np.zeros((n, n))
-    tangent_fd_into(S, 0, n, x, v, a, t, lf, cx, cv, ca, xscale, sa)
+    tangent_fd_into(S, n, x, v, a, t, lf, cx, cv, ca, xscale, sa, False)
     return S
 
 

@@ -134,7 +134,7 @@ def simulate(sa: SystemArrays, x0: np.ndarray, v0: np.ndarray, t_end_s: float,
                 if first:
                     bp = beta * (1 - af) / (1 - am)
                     gp = gamma * (1 - af) / (1 - am)
-                    tangent_fd_into(S, 0, n, x, v, a, t, 1.0, bp * h * h, gp * h, 1.0, xs, sa)
+                    tangent_fd_into(S, n, x, v, a, t, 1.0, bp * h * h, gp * h, 1.0, xs, sa, False)
                     if not block_inverse(S, ns, Di, BDi, Sinv, True):
                         raise SolverError("the tangent at the initial state is singular (check supports and circuits)")
                     first = False

@@ -77,7 +77,9 @@ class NewtonSettings:
     than ``refresh_after`` iterations; ``broyden`` updates the stored inverse between refreshes.
     """
 
-    rtol: float = 1e-7
+    # 1e-5: on the seed-wing limit cycle (dt = 1 ms) the 100 s amplitude and RMS voltages move by
+    # < 0.01 % against 1e-6 (the time step's own error is ~2 %) for ~25 % fewer iterations
+    rtol: float = 1e-5
     atol_strain_rate: float = 1e-8
     atol_voltage_V: float = 1e-7
     atol_current_A: float = 1e-10
@@ -113,9 +115,22 @@ def _block_reference(v, block_start, vref):
             vref[i] = mx
 
 
+@njit(cache=True, fastmath=True)
+def matvec_into(A, x, y):
+    """y = A x (a vectorized loop; np.dot would pull in a BLAS binding: compile time)."""
+    for i in range(A.shape[0]):
+        acc = 0.0
+        for j in range(A.shape[1]):
+            acc += A[i, j] * x[j]
+        y[i] = acc
+
+
 @njit(cache=True, inline="always")  # glue: inlined so its callees are optimized once, in march
 def _newton(x1, v1, a1, t1, cx, cv, Sinv, atol, rtol, vref, max_iter, contraction, broyden, sa):
-    """Modified Newton on A_{n+1} in place. Returns (converged, iterations).
+    """Modified Newton on A_{n+1} in place. Returns (converged, iterations, improved).
+
+    ``improved``: the last iterate is at least 10x closer than the first (a retry may go on
+    from it instead of from the predictor).
 
     With ``broyden`` the stored inverse tangent takes a rank-one ("good" Broyden) update from
     each iteration's secant pair (increment, change of residual), so it follows a tangent that
@@ -123,10 +138,13 @@ def _newton(x1, v1, a1, t1, cx, cv, Sinv, atol, rtol, vref, max_iter, contractio
     """
     n = x1.shape[0]
     prev_err = 1e300
+    err0 = 1e300
     s_old = np.empty(n)
+    g = np.empty(n)
+    w = np.empty(n)
     for it in range(max_iter):
         r = residual(x1, v1, a1, t1, 1.0, sa)
-        g = Sinv @ r
+        matvec_into(Sinv, r, g)
         if broyden and it > 0:
             # secant pair (s, y = r - r_old); the matrix that produced s gives Sinv r_old = -s,
             # so Sinv y = g + s and the update u w^T has u = (s - Sinv y) / den = -g / den
@@ -139,7 +157,12 @@ def _newton(x1, v1, a1, t1, cx, cv, Sinv, atol, rtol, vref, max_iter, contractio
                 nh += hy_i * hy_i
                 ns_ += s_old[i] * s_old[i]
             if abs(den) > 1e-8 * math.sqrt(nh * ns_):
-                w = s_old @ Sinv
+                for j in range(n):
+                    w[j] = 0.0
+                for i in range(n):
+                    si = s_old[i]
+                    for j in range(n):
+                        w[j] += si * Sinv[i, j]
                 wr = 0.0
                 for j in range(n):
                     wr += w[j] * r[j]
@@ -151,24 +174,26 @@ def _newton(x1, v1, a1, t1, cx, cv, Sinv, atol, rtol, vref, max_iter, contractio
                 f = 1.0 - wr / den
                 for i in range(n):
                     g[i] *= f
-        da = -g
-        s_old[:] = da
-        a1 += da
-        x1 += cx * da
-        v1 += cv * da
         err = 0.0
         for i in range(n):
-            e_i = cv * da[i] / (atol[i] + rtol * max(abs(v1[i]), vref[i]))
+            da = -g[i]
+            s_old[i] = da
+            a1[i] += da
+            x1[i] += cx * da
+            v1[i] += cv * da
+            e_i = cv * da / (atol[i] + rtol * max(abs(v1[i]), vref[i]))
             err += e_i * e_i
         err = math.sqrt(err / n)
         if not math.isfinite(err):
-            return False, it + 1
+            return False, it + 1, False
         if err <= 1.0:
-            return True, it + 1
+            return True, it + 1, True
+        if it == 0:
+            err0 = err
         if it > 1 and err > contraction * prev_err:
-            return False, it + 1
+            return False, it + 1, err < 0.1 * err0
         prev_err = err
-    return False, max_iter
+    return False, max_iter, prev_err < 0.1 * err0
 
 
 @njit(cache=True, inline="always")  # glue: inlined so its callees are optimized once, in march
@@ -199,32 +224,103 @@ def _record(x, v, a, t, h, W, p_prev, sa, out_t, out_x, out_v, out_a, out_e, i_o
     return i_out
 
 
+@njit(cache=True, fastmath=True)
+def inverse_into(A, out, work):
+    """out = A^-1 by Gauss-Jordan elimination with partial pivoting; False if A is singular.
+
+    Written out rather than ``np.linalg.inv``: the LAPACK bindings cost seconds of first-run
+    compile time, and the matrices here (40 to ~200 rows) are inverted only at tangent refreshes.
+    ``work`` is an n x n scratch array (A is left unchanged).
+    """
+    n = A.shape[0]
+    for i in range(n):
+        for j in range(n):
+            work[i, j] = A[i, j]
+            out[i, j] = 1.0 if i == j else 0.0
+    big = 0.0
+    for i in range(n):
+        for j in range(n):
+            big = max(big, abs(A[i, j]))
+    if not (big > 0.0) or not math.isfinite(big):
+        return False
+    for c in range(n):
+        p = c
+        mx = abs(work[c, c])
+        for i in range(c + 1, n):
+            if abs(work[i, c]) > mx:
+                mx = abs(work[i, c])
+                p = i
+        if mx == 0.0 or not math.isfinite(mx):  # as LAPACK getrf: only an exact zero pivot
+            return False
+        if p != c:
+            for j in range(n):
+                tmp = work[c, j]
+                work[c, j] = work[p, j]
+                work[p, j] = tmp
+                tmp = out[c, j]
+                out[c, j] = out[p, j]
+                out[p, j] = tmp
+        inv_p = 1.0 / work[c, c]
+        for j in range(n):
+            work[c, j] *= inv_p
+            out[c, j] *= inv_p
+        for i in range(n):
+            if i != c:
+                f = work[i, c]
+                if f != 0.0:
+                    for j in range(c, n):
+                        work[i, j] -= f * work[c, j]
+                    for j in range(n):
+                        out[i, j] -= f * out[c, j]
+    return True
+
+
+@njit(cache=True, fastmath=True)
+def matmul_into(A, B, out, alpha, beta_):
+    """out = alpha A B + beta_ out for 2-D arrays (loops in i-k-j order; no BLAS binding)."""
+    n, m = A.shape
+    q = B.shape[1]
+    for i in range(n):
+        if beta_ == 0.0:
+            for j in range(q):
+                out[i, j] = 0.0
+        elif beta_ != 1.0:
+            for j in range(q):
+                out[i, j] *= beta_
+        for k in range(m):
+            aik = alpha * A[i, k]
+            if aik != 0.0:
+                for j in range(q):
+                    out[i, j] += aik * B[k, j]
+
+
 @njit(cache=True)
 def block_inverse(S, ns, Di, BDi, Sinv, full):
     """Sinv = S^-1 by blocks: strains (first ``ns``) and the first-order states (the rest).
 
     With S = [[A, B], [C, D]], the inverse of D and B D^-1 are kept from the last ``full``
-    call; a refresh of the strain columns (A, C) then costs the 40 x 40 Schur complement
+    call; a refresh of the strain columns (A, C) then costs the ns x ns Schur complement
     Z = A - B D^-1 C and five products, about a third of a full inversion. Returns False when
     a block is singular.
     """
     n = S.shape[0]
-    try:
-        if ns == n:
-            Sinv[:, :] = np.linalg.inv(S)
-            return True
-        if full:
-            Di[:, :] = np.linalg.inv(np.ascontiguousarray(S[ns:, ns:]))
-            BDi[:, :] = np.ascontiguousarray(S[:ns, ns:]) @ Di
-        C = np.ascontiguousarray(S[ns:, :ns])
-        Zi = np.linalg.inv(np.ascontiguousarray(S[:ns, :ns]) - BDi @ C)
-        DCZ = (Di @ C) @ Zi
-        Sinv[:ns, :ns] = Zi
-        Sinv[:ns, ns:] = -(Zi @ BDi)
-        Sinv[ns:, :ns] = -DCZ
-        Sinv[ns:, ns:] = Di + DCZ @ BDi
-    except Exception:  # noqa: BLE001 - numba: LinAlgError on a singular block
+    if ns == n:
+        return inverse_into(S, Sinv, np.empty((n, n)))
+    m = n - ns
+    # the inverses are written out (inverse_into), the products use BLAS (much faster than loops)
+    C = np.ascontiguousarray(S[ns:, :ns])
+    if full:
+        if not inverse_into(np.ascontiguousarray(S[ns:, ns:]), Di, np.empty((m, m))):
+            return False
+        BDi[:, :] = np.ascontiguousarray(S[:ns, ns:]) @ Di
+    Zi = np.empty((ns, ns))
+    if not inverse_into(S[:ns, :ns] - BDi @ C, Zi, np.empty((ns, ns))):
         return False
+    DCZ = (Di @ C) @ Zi
+    Sinv[:ns, :ns] = Zi
+    Sinv[:ns, ns:] = -(Zi @ BDi)
+    Sinv[ns:, :ns] = -DCZ
+    Sinv[ns:, ns:] = Di + DCZ @ BDi
     return True
 
 
@@ -252,43 +348,50 @@ def march(x, v, a, at, t, h, n_steps, out_every, am, af, beta, gamma, rtol, max_
     n_refresh = 0
     n_iter_total = 0
     need_refresh = False
+    a1 = np.empty(n)
+    a_pred = np.empty(n)
+    x1 = np.empty(n)
+    v1 = np.empty(n)
     for step in range(n_steps):
         t1 = t + h
         converged = False
         # reference rate of each block: its largest magnitude at the start of the step, so that
         # nearly-zero components are judged relative to their block, not to round-off
         _block_reference(v, block_start, vref)
-        if predictor == 2:
-            # linear extrapolation of the accelerations from the last two steps (smooth motions)
-            a1 = 2.0 * a - a_prev
-        elif predictor == 1:
-            # constant velocity: V_{n+1} = V_n, i.e. At_{n+1} = -(1 - gamma)/gamma At_n; suits
-            # motions dominated by stiff (h omega >> 1) components
-            a1 = ((1.0 - am) * (-(1.0 - gamma) / gamma) * at + am * at - af * a) / (1.0 - af)
-        else:
-            # constant acceleration (the usual Newmark predictor); suits resolved motions
-            a1 = a.copy()
-        a_pred = a1.copy()
-        x1 = np.empty(n)
-        v1 = np.empty(n)
+        # predictor (explicit loops rather than array expressions: each of those is a compiled
+        # kernel of its own, seconds of first-run compile time in all)
+        for i in range(n):
+            if predictor == 2:
+                # linear extrapolation of the accelerations from the last two steps (smooth motions)
+                a1[i] = 2.0 * a[i] - a_prev[i]
+            elif predictor == 1:
+                # constant velocity: V_{n+1} = V_n, i.e. At_{n+1} = -(1 - gamma)/gamma At_n; suits
+                # motions dominated by stiff (h omega >> 1) components
+                a1[i] = ((1.0 - am) * (-(1.0 - gamma) / gamma) * at[i] + am * at[i] - af * a[i]) / (1.0 - af)
+            else:
+                # constant acceleration (the usual Newmark predictor); suits resolved motions
+                a1[i] = a[i]
+            a_pred[i] = a1[i]
         it_used = 0
+        improved = False
         for attempt in range(3):
-            if attempt > 0:
-                a1[:] = a_pred  # a retry starts again from the predictor, with a fresh tangent
-            at1 = ((1.0 - af) * a1 + af * a - am * at) / (1.0 - am)
-            x1 = x + h * v + h * h * (0.5 - beta) * at + h * h * beta * at1
-            v1 = v + h * (1.0 - gamma) * at + h * gamma * at1
+            for i in range(n):
+                if attempt > 0 and not improved:
+                    a1[i] = a_pred[i]  # a retry starts again from the predictor unless Newton got closer
+                at1 = ((1.0 - af) * a1[i] + af * a[i] - am * at[i]) / (1.0 - am)
+                x1[i] = x[i] + h * v[i] + h * h * (0.5 - beta) * at[i] + h * h * beta * at1
+                v1[i] = v[i] + h * (1.0 - gamma) * at[i] + h * gamma * at1
             if need_refresh or attempt > 0:
                 # routine refresh and first retry: twist and bending columns; second retry: all
-                tangent_fd_into(S, 0, ns if attempt < 2 else n, x1, v1, a1, t1, 1.0, cx, cv, 1.0, xscale, sa,
+                tangent_fd_into(S, ns if attempt < 2 else n, x1, v1, a1, t1, 1.0, cx, cv, 1.0, xscale, sa,
                                 attempt < 2)
                 if not block_inverse(S, ns, Di, BDi, Sinv, attempt == 2):
                     return 1, step, t, i_out, n_refresh, n_iter_total
                 n_refresh += 1
                 need_refresh = False
             # the last retry is plain modified Newton on the full fresh tangent (the robust fallback)
-            converged, it_used = _newton(x1, v1, a1, t1, cx, cv, Sinv, atol, rtol, vref, max_iter, contraction,
-                                         broyden and attempt < 2, sa)
+            converged, it_used, improved = _newton(x1, v1, a1, t1, cx, cv, Sinv, atol, rtol, vref, max_iter,
+                                                   contraction, broyden and attempt < 2, sa)
             n_iter_total += it_used
             if converged:
                 break
@@ -297,16 +400,19 @@ def march(x, v, a, at, t, h, n_steps, out_every, am, af, beta, gamma, rtol, max_
             return 1, step, t, i_out, n_refresh, n_iter_total
         if it_used > refresh_after:
             need_refresh = True
-        at[:] = ((1.0 - af) * a1 + af * a - am * at) / (1.0 - am)
-        a_prev[:] = a
-        a_hist[:] = a
-        x[:] = x1
-        v[:] = v1
-        a[:] = a1
-        t = t1
+        finite = True
         for i in range(n):
+            at[i] = ((1.0 - af) * a1[i] + af * a[i] - am * at[i]) / (1.0 - am)
+            a_prev[i] = a[i]
+            a_hist[i] = a[i]
+            x[i] = x1[i]
+            v[i] = v1[i]
+            a[i] = a1[i]
             if not math.isfinite(x[i]) or not math.isfinite(v[i]):
-                return 2, step + 1, t, i_out, n_refresh, n_iter_total
+                finite = False
+        t = t1
+        if not finite:
+            return 2, step + 1, t, i_out, n_refresh, n_iter_total
         i_out = _record(x, v, a, t, h, W, p_prev, sa, out_t, out_x, out_v, out_a, out_e, i_out,
                         (step + 1) % out_every == 0)
     return 0, n_steps, t, i_out, n_refresh, n_iter_total
@@ -357,6 +463,7 @@ def march_adaptive(x, v, a, at, t, h, t_stop, am, af, beta, gamma, rtol, max_ite
     h_tan = -1.0
     S = np.zeros((n, n))
     Sinv = np.zeros((n, n))
+    work = np.empty((n, n))
     ce = abs(beta - 1.0 / 6.0)
     while t < t_stop - 1e-14 and i_out < out_t.shape[0] and steps < max_steps:
         h = min(h, t_stop - t, dt_max)
@@ -371,16 +478,12 @@ def march_adaptive(x, v, a, at, t, h, t_stop, am, af, beta, gamma, rtol, max_ite
         x1 = x + h * v + h * h * (0.5 - beta) * at + h * h * beta * at1
         v1 = v + h * (1.0 - gamma) * at + h * gamma * at1
         if h_tan != h:
-            tangent_fd_into(S, 0, n, x1, v1, a1, t1, 1.0, cx, cv, 1.0, xscale, sa)
-            singular = False
-            try:
-                Sinv[:, :] = np.linalg.inv(S)
-            except Exception:  # noqa: BLE001
-                singular = True
-            if singular:
+            # n < 0: a runtime False (a literal argument would compile a second specialization)
+            tangent_fd_into(S, n, x1, v1, a1, t1, 1.0, cx, cv, 1.0, xscale, sa, n < 0)
+            if not inverse_into(S, Sinv, work):
                 return 1, steps, t, i_out, h, n_rej, n_iter_total
             h_tan = h
-        converged, its = _newton(x1, v1, a1, t1, cx, cv, Sinv, atol, rtol, vref, max_iter, contraction, broyden, sa)
+        converged, its, _ = _newton(x1, v1, a1, t1, cx, cv, Sinv, atol, rtol, vref, max_iter, contraction, broyden, sa)
         n_iter_total += its
         if not converged:
             n_rej += 1
