@@ -40,8 +40,10 @@ def tip_z(sa, x):
     return nodal_states(x, np.zeros_like(x), sa)[0][-1, 0, 2]
 
 
-def run_ga(sa, x0, t_end, dt, rho=0.9, rtol=1e-6):
-    res = simulate(sa, x0, np.zeros_like(x0), t_end, GeneralizedAlpha(dt, rho), NewtonSettings(rtol=rtol),
+def run_ga(sa, x0, t_end, dt, rho=0.9, rtol=None):
+    """Generalized-alpha with the library's Newton defaults unless ``rtol`` is given."""
+    newton = NewtonSettings() if rtol is None else NewtonSettings(rtol=rtol)
+    res = simulate(sa, x0, np.zeros_like(x0), t_end, GeneralizedAlpha(dt, rho), newton,
                    output_every=max(1, int(round(t_end / dt)) // 100))
     return res
 

@@ -69,8 +69,10 @@ def lco_case(U, n_elements=10, n_inflow=6):
                        "aerodynamics.n_inflow_states": n_inflow})
 
 
-def timed_run(sa, x0, v0, t_end, dt, rtol=1e-6):
-    r = simulate(sa, x0, v0, t_end, GeneralizedAlpha(dt, 0.9), NewtonSettings(rtol=rtol),
+def timed_run(sa, x0, v0, t_end, dt, rtol=None):
+    """The case's integrator (rho_inf 0.9) with the library's Newton defaults unless ``rtol`` is given."""
+    newton = NewtonSettings() if rtol is None else NewtonSettings(rtol=rtol)
+    r = simulate(sa, x0, v0, t_end, GeneralizedAlpha(dt, 0.9), newton,
                  output_every=max(1, int(round(t_end / dt)) // 200))
     return r
 

@@ -71,3 +71,31 @@ def test_block_inverse_full_and_strain_column_refresh():
     # a singular first-order block is reported, not raised
     S[ns:, ns:] = 0.0
     assert not block_inverse(S, ns, Di, BDi, Sinv, True)
+
+
+def test_inverse_into_pivots_and_reports_singular_matrices():
+    """The written-out Gauss-Jordan inverse (no LAPACK binding) against numpy.linalg.inv."""
+    from piezowing.solvers.genalpha import inverse_into
+
+    rng = np.random.default_rng(3)
+    n = 60
+    # badly scaled rows (1e-9 .. 1e3, like capacitance and mass rows of the tangent) and a zero
+    # leading diagonal entry: partial pivoting is needed
+    A = rng.standard_normal((n, n)) * np.logspace(-9, 3, n)[:, None]
+    A[0, 0] = 0.0
+    out, work = np.zeros((n, n)), np.zeros((n, n))
+    A_copy = A.copy()
+    assert inverse_into(A, out, work)
+    np.testing.assert_array_equal(A, A_copy)  # the input is left unchanged
+    # agreement with LAPACK relative to the inverse's size: round-off x condition (~1e-13 measured)
+    ref = np.linalg.inv(A)
+    assert np.abs(out - ref).max() < 1e-9 * np.abs(ref).max()
+    np.testing.assert_allclose(out @ A, np.eye(n), atol=1e-9)
+    # an exactly singular matrix (a zero column: an exact zero pivot, what LAPACK's getrf reports
+    # too; near-singular matrices give a huge inverse in both) and a non-finite one are reported
+    B = A.copy()
+    B[:, 4] = 0.0
+    assert not inverse_into(B, out, work)
+    B = A.copy()
+    B[2, 3] = np.nan
+    assert not inverse_into(B, out, work)

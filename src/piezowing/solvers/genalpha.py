@@ -115,7 +115,7 @@ def _block_reference(v, block_start, vref):
             vref[i] = mx
 
 
-@njit(cache=True, fastmath=True)
+@njit(cache=True, fastmath={"reassoc", "contract"})  # not nnan/ninf: non-finite values must show
 def matvec_into(A, x, y):
     """y = A x (a vectorized loop; np.dot would pull in a BLAS binding: compile time)."""
     for i in range(A.shape[0]):
@@ -224,7 +224,7 @@ def _record(x, v, a, t, h, W, p_prev, sa, out_t, out_x, out_v, out_a, out_e, i_o
     return i_out
 
 
-@njit(cache=True, fastmath=True)
+@njit(cache=True, fastmath={"reassoc", "contract"})  # not nnan/ninf: non-finite values must show
 def inverse_into(A, out, work):
     """out = A^-1 by Gauss-Jordan elimination with partial pivoting; False if A is singular.
 
@@ -275,7 +275,7 @@ def inverse_into(A, out, work):
     return True
 
 
-@njit(cache=True, fastmath=True)
+@njit(cache=True, fastmath={"reassoc", "contract"})  # not nnan/ninf: non-finite values must show
 def matmul_into(A, B, out, alpha, beta_):
     """out = alpha A B + beta_ out for 2-D arrays (loops in i-k-j order; no BLAS binding)."""
     n, m = A.shape
