@@ -370,14 +370,14 @@ def grad_inner_into(eps, s, Y, P, Q, g):
             ya2 += Y[i, j] * P[1, i, j]
             ya3 += Y[i, j] * P[2, i, j]
     scal = c2m * ya2 + c3m * ya3
-
-    def zval(r, c):
-        ayat = 0.0
-        for k in range(4):
-            ayat += Q[3, r, k] * aT[k, c]
-        return s * Y[r, c] + c2 * (Q[2, r, c] + Q[3, r, c]) + c3 * (Q[4, r, c] + ayat + Q[5, r, c])
-
-    g[0] = zval(0, 1)
-    g[1] = zval(2, 3) - zval(3, 2) + scal * 2.0 * eps[1]
-    g[2] = -zval(1, 3) + zval(3, 1) + scal * 2.0 * eps[2]
-    g[3] = zval(1, 2) - zval(2, 1) + scal * 2.0 * eps[3]
+    # Z = s Y + c2 (Y a^T + a^T Y) + c3 (Y a2^T + a^T Y a^T + a2^T Y) into Q[1] (a2^T is no longer
+    # needed: its products are in Q[4], Q[5]); written out, not as a closure (compile time)
+    Z = Q[1]
+    for r in range(4):
+        for c in range(4):
+            ayat = Q[3, r, 0] * aT[0, c] + Q[3, r, 1] * aT[1, c] + Q[3, r, 2] * aT[2, c] + Q[3, r, 3] * aT[3, c]
+            Z[r, c] = s * Y[r, c] + c2 * (Q[2, r, c] + Q[3, r, c]) + c3 * (Q[4, r, c] + ayat + Q[5, r, c])
+    g[0] = Z[0, 1]
+    g[1] = Z[2, 3] - Z[3, 2] + scal * 2.0 * eps[1]
+    g[2] = -Z[1, 3] + Z[3, 1] + scal * 2.0 * eps[2]
+    g[3] = Z[1, 2] - Z[2, 1] + scal * 2.0 * eps[3]
