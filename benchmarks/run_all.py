@@ -86,32 +86,57 @@ def row(name, r, t_sim, ref=None):
     return d
 
 
-def reference_comparison(sa, x0, v0, window, dt):
+#: Newton tolerances of the fine and refined generalized-alpha runs: the default absolute rate
+#: tolerances would leave these small steps Newton-limited (the increment test accepts after one
+#: iteration once cv = gamma' h is tiny) and the solutions stop converging below ~dt/256 (one
+#: iteration; at these steps the motion is resolved and the extrapolated predictor saves ~30 %)
+TIGHT = dict(rtol=1e-11, atol_strain_rate=1e-14, atol_voltage_V=1e-13, atol_current_A=1e-16, atol_inflow_m_s=1e-13,
+             predictor="extrapolated")
+#: Newton tolerances of the refined runs timed against BDF: 100x looser than TIGHT, which leaves
+#: their errors unchanged (8.2e-10 vs 8.4e-10 m at dt/512) and needs one iteration per step, not two
+MATCHED = dict(TIGHT, rtol=1e-9, atol_strain_rate=1e-12, atol_voltage_V=1e-11, atol_current_A=1e-14,
+               atol_inflow_m_s=1e-11)
+
+
+def _tip_history(sa, r, t_samples):
+    return np.array([tip_z(sa, r.x[np.argmin(np.abs(r.t - ts))]) for ts in t_samples])
+
+
+def reference_comparison(sa, x0, v0, window, dt, n_samples=20):
     """Speed-up over the solve_ivp (BDF) reference path over a short window, at matched accuracy.
 
-    Errors: tip deflection at the window's end against generalized-alpha at dt/512 (rtol 1e-10).
-    BDF (rtol 1e-4) sets the accuracy; generalized-alpha's step is halved (down to dt/256) until
-    its error is no larger, and that run is timed against BDF. (Loosening BDF instead does not
-    pay: at rtol 1e-2 it ran for more than 15 min on the 0.2 s window.) The speed-up at the
-    paper's step, a less accurate run, is reported beside it.
+    Error: the largest tip-deflection error over ``n_samples`` instants of the window against a
+    fine solution, the Richardson extrapolation of generalized-alpha (second order) at dt/512 and
+    dt/1024 with tight Newton tolerances (its own error, estimated as |z(dt/1024) - z(dt/512)| / 3,
+    is reported). BDF (rtol 1e-4) sets the accuracy; generalized-alpha's step is halved (down to
+    dt/1024, Newton tolerances matched to that accuracy: MATCHED) until its error is no larger,
+    and that run is timed against BDF. (Loosening BDF instead does not pay: at rtol 1e-2 it ran for
+    more than 15 min on the 0.2 s window.) The speed-up at the paper's step, a less accurate run,
+    is reported beside it.
     """
-    n_fine = int(round(window / (dt / 512)))
-    fine = simulate(sa, x0, v0, window, GeneralizedAlpha(dt / 512, 0.9), NewtonSettings(rtol=1e-10),
-                    output_every=n_fine)
-    zf = tip_z(sa, fine.x[-1])
+    ts = window * np.arange(1, n_samples + 1) / n_samples
+    zs = []
+    for k in (512, 1024):
+        fine = simulate(sa, x0, v0, window, GeneralizedAlpha(dt / k, 0.9), NewtonSettings(**TIGHT),
+                        output_every=k // 8)
+        zs.append(_tip_history(sa, fine, ts))
+    zf = zs[1] + (zs[1] - zs[0]) / 3.0
+    e_fine = float(np.abs(zs[1] - zs[0]).max() / 3.0)
     ga = simulate(sa, x0, v0, window, GeneralizedAlpha(dt, 0.9), NewtonSettings())
-    e_ga = abs(tip_z(sa, ga.x[-1]) - zf)
+    e_ga = float(np.abs(_tip_history(sa, ga, ts) - zf).max())
     t0 = time.perf_counter()
-    _, xr, _ = integrate_reference_coupled(sa, x0, v0, window, rtol=1e-4, atol=1e-7)
+    _, xr, _ = integrate_reference_coupled(sa, x0, v0, window, rtol=1e-4, atol=1e-7, t_eval=ts)
     ref_wall = time.perf_counter() - t0
-    e_ref = abs(tip_z(sa, xr[-1]) - zf)
+    e_ref = float(np.abs(np.array([tip_z(sa, xx) for xx in xr]) - zf).max())
     h, run, e = dt, ga, e_ga
-    while e > e_ref and h > dt / 256:
+    while e > e_ref and h > dt / 1024:
         h /= 2
-        run = simulate(sa, x0, v0, window, GeneralizedAlpha(h, 0.9), NewtonSettings(rtol=1e-8))
-        e = abs(tip_z(sa, run.x[-1]) - zf)
+        run = simulate(sa, x0, v0, window, GeneralizedAlpha(h, 0.9), NewtonSettings(**MATCHED),
+                       output_every=max(1, int(round(dt / h)) // 8))
+        e = float(np.abs(_tip_history(sa, run, ts) - zf).max())
     return {"ref_window_s": window, "ref_wall_per_sim_s": ref_wall / window,
             "speedup_vs_reference": ref_wall / ga.wall_s, "ga_tip_error_m": e_ga, "ref_tip_error_m": e_ref,
+            "fine_solution_error_estimate_m": e_fine,
             "matched_dt_s": h, "matched_tip_error_m": e, "accuracy_matched": bool(e <= e_ref),
             "speedup_at_matched_accuracy": ref_wall / run.wall_s}
 
@@ -223,7 +248,8 @@ def main():
     for d in rows:
         print(f"{d['case']:45s} {d.get('steps', ''):>8} {d['wall_s']:8.2f} {d.get('us_per_step', float('nan')):9.1f} "
               f"{d.get('wall_per_sim_s', float('nan')):8.3f} {d['peak_rss_MB']:7.0f} {d.get('speedup_at_matched_accuracy', float('nan')):9.1f}")
-        for k in ("speedup_vs_reference", "ga_tip_error_m", "ref_tip_error_m", "matched_dt_s",
+        for k in ("speedup_vs_reference", "ga_tip_error_m", "ref_tip_error_m", "fine_solution_error_estimate_m",
+                  "matched_dt_s",
                   "matched_tip_error_m", "accuracy_matched", "speedup_at_matched_accuracy", "flutter_speed_m_s",
                   "parallel_over_serial",
                   "cold_parallel_over_serial", "cluster_start_s", "f1_hz"):
