@@ -162,7 +162,7 @@ def main():
     v0[2:40:4] = 0.05
     timed_run(sa, x0, v0, 0.01, 1e-3)  # warm
     r = timed_run(sa, x0, v0, T, 1e-3)
-    ref = reference_comparison(sa, x0, v0, 0.05 if q else 0.2, 1e-3)
+    ref = reference_comparison(sa, x0, v0, 0.02 if q else 0.2, 1e-3)
     rows.append(row(f"limit cycle with harvesting, {T:g} s", r, T, ref))
     # 2. gust run (strong Dryden at 20 km, 18 m/s)
     from piezowing.studies.gusts import seed_gust_case
