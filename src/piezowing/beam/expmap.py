@@ -264,6 +264,19 @@ def mm4_into(A, B, out):
 
 
 @njit(cache=True)
+def mm4z_into(A, B, out):
+    """out = A @ B for 4x4 matrices whose first column is zero (``a(eps)``, the strain directions
+    and all their products): the result's first column is zero too, 36 multiply-adds, not 64."""
+    for i in range(4):
+        a1 = A[i, 1]
+        a2 = A[i, 2]
+        a3 = A[i, 3]
+        out[i, 0] = 0.0
+        for j in range(1, 4):
+            out[i, j] = a1 * B[1, j] + a2 * B[2, j] + a3 * B[3, j]
+
+
+@njit(cache=True)
 def mm43_into(A, B, out):
     """out = A @ B for A 4x4 and B 4x3."""
     for i in range(4):
@@ -293,28 +306,30 @@ def _fill_lin(v, d, const):
 def element_basis(eps, v, acc, P):
     """Fill ``P`` (N_BASIS, 4, 4) with the s-independent products used by :func:`element_eval`.
 
+    Every entry has a zero first column (so has ``a``), which :func:`mm4z_into` exploits.
+
     0 a, 1 a^2, 2 a^3, 3 dv, 4 da, 5 dv a, 6 a dv, 7 dv a^2, 8 a dv a, 9 a^2 dv,
     10 dv dv, 11 dv dv a, 12 dv a dv, 13 a dv dv, 14 da a, 15 a da, 16 da a^2, 17 a da a, 18 a^2 da
     """
     _fill_lin(eps, P[0], 1.0)
-    mm4_into(P[0], P[0], P[1])
-    mm4_into(P[1], P[0], P[2])
+    mm4z_into(P[0], P[0], P[1])
+    mm4z_into(P[1], P[0], P[2])
     _fill_lin(v, P[3], 0.0)
     _fill_lin(acc, P[4], 0.0)
-    mm4_into(P[3], P[0], P[5])
-    mm4_into(P[0], P[3], P[6])
-    mm4_into(P[3], P[1], P[7])
-    mm4_into(P[6], P[0], P[8])
-    mm4_into(P[1], P[3], P[9])
-    mm4_into(P[3], P[3], P[10])
-    mm4_into(P[10], P[0], P[11])
-    mm4_into(P[3], P[6], P[12])
-    mm4_into(P[0], P[10], P[13])
-    mm4_into(P[4], P[0], P[14])
-    mm4_into(P[0], P[4], P[15])
-    mm4_into(P[4], P[1], P[16])
-    mm4_into(P[15], P[0], P[17])
-    mm4_into(P[1], P[4], P[18])
+    mm4z_into(P[3], P[0], P[5])
+    mm4z_into(P[0], P[3], P[6])
+    mm4z_into(P[3], P[1], P[7])
+    mm4z_into(P[6], P[0], P[8])
+    mm4z_into(P[1], P[3], P[9])
+    mm4z_into(P[3], P[3], P[10])
+    mm4z_into(P[10], P[0], P[11])
+    mm4z_into(P[3], P[6], P[12])
+    mm4z_into(P[0], P[10], P[13])
+    mm4z_into(P[4], P[0], P[14])
+    mm4z_into(P[0], P[4], P[15])
+    mm4z_into(P[4], P[1], P[16])
+    mm4z_into(P[15], P[0], P[17])
+    mm4z_into(P[1], P[4], P[18])
 
 
 @njit(cache=True)
@@ -326,8 +341,14 @@ def element_eval(eps, v, acc, s, P, E, dEv, dEa, d2E):
     d2mu = 2.0 * (v[1] * v[1] + v[2] * v[2] + v[3] * v[3])
     k2 = c2mm * dmu * dmu + c2m * d2mu
     k3 = c3mm * dmu * dmu + c3m * d2mu
+    # column 0: E = I there, the derivatives vanish (every basis matrix has a zero first column)
     for i in range(4):
-        for j in range(4):
+        E[i, 0] = 1.0 if i == 0 else 0.0
+        dEv[i, 0] = 0.0
+        dEa[i, 0] = 0.0
+        d2E[i, 0] = 0.0
+    for i in range(4):
+        for j in range(1, 4):
             a1 = P[0, i, j]
             a2 = P[1, i, j]
             a3 = P[2, i, j]
