@@ -335,7 +335,8 @@ def march(x, v, a, at, t, h, n_steps, out_every, am, af, beta, gamma, rtol, max_
     holds the powers at the start of the step. ``S`` holds the current tangent and ``Sinv`` its
     inverse (``Di``, ``BDi``: the blocks :func:`block_inverse` keeps); a routine refresh and the
     first retry of a step recompute the twist and bending columns of ``S`` (the part that follows
-    the configuration), the second retry all of them.
+    the configuration), the second retry all of them. A retry continues from the failed attempt's
+    last iterate when that is 10x closer than its first, otherwise from the predictor.
     """
     n = x.shape[0]
     ns = 4 * sa.lengths.shape[0]
