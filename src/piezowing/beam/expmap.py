@@ -252,18 +252,6 @@ N_BASIS = 19
 
 
 @njit(cache=True)
-def mm4_into(A, B, out):
-    """out = A @ B for 4x4 matrices (no allocation)."""
-    for i in range(4):
-        a0 = A[i, 0]
-        a1 = A[i, 1]
-        a2 = A[i, 2]
-        a3 = A[i, 3]
-        for j in range(4):
-            out[i, j] = a0 * B[0, j] + a1 * B[1, j] + a2 * B[2, j] + a3 * B[3, j]
-
-
-@njit(cache=True)
 def mm4z_into(A, B, out):
     """out = A @ B for 4x4 matrices whose first column is zero (``a(eps)``, the strain directions
     and all their products): the result's first column is zero too, 36 multiply-adds, not 64."""
@@ -368,22 +356,35 @@ def element_eval(eps, v, acc, s, P, E, dEv, dEa, d2E):
 
 
 @njit(cache=True)
+def _z_entry(Y, A, A2, M, s, c2, c3, r, c):
+    """Entry (r, c) of Z = s Y + c2 (Y a^T + a^T Y) + c3 (Y a2^T + a^T Y a^T + a2^T Y), M = a^T Y."""
+    ya = 0.0
+    ya2 = 0.0
+    a2y = 0.0
+    aya = 0.0
+    for k in range(4):
+        ya += Y[r, k] * A[c, k]
+        ya2 += Y[r, k] * A2[c, k]
+        a2y += A2[k, r] * Y[k, c]
+        aya += M[r, k] * A[c, k]
+    return s * Y[r, c] + c2 * (ya + M[r, c]) + c3 * (ya2 + aya + a2y)
+
+
+@njit(cache=True)
 def grad_inner_into(eps, s, Y, P, Q, g):
     """Gradient of <Y, E(s)> over the 4 strains into ``g`` (uses a, a^2, a^3 from ``P``).
 
-    ``Q`` is a (6, 4, 4) workspace.
+    ``<Y, dE/d eps_j> = <Z, d a / d eps_j> + (c2' <Y, a^2> + c3' <Y, a^3>) d mu / d eps_j``; only
+    the seven entries of ``Z`` that ``d a / d eps_j`` selects are formed. ``Q`` is a (6, 4, 4)
+    workspace (``Q[0]`` holds ``a^T Y``).
     """
     c2, c3, c2m, c3m, _, _ = _coeffs(eps, s)
-    aT = Q[0]
-    a2T = Q[1]
-    for i in range(4):
-        for j in range(4):
-            aT[i, j] = P[0, j, i]
-            a2T[i, j] = P[1, j, i]
-    mm4_into(Y, aT, Q[2])  # Y a^T
-    mm4_into(aT, Y, Q[3])  # a^T Y
-    mm4_into(Y, a2T, Q[4])  # Y a2^T
-    mm4_into(a2T, Y, Q[5])  # a2^T Y
+    A = P[0]
+    A2 = P[1]
+    M = Q[0]
+    for r in range(4):
+        for c in range(4):
+            M[r, c] = A[0, r] * Y[0, c] + A[1, r] * Y[1, c] + A[2, r] * Y[2, c] + A[3, r] * Y[3, c]
     ya2 = 0.0
     ya3 = 0.0
     for i in range(4):
@@ -391,14 +392,10 @@ def grad_inner_into(eps, s, Y, P, Q, g):
             ya2 += Y[i, j] * P[1, i, j]
             ya3 += Y[i, j] * P[2, i, j]
     scal = c2m * ya2 + c3m * ya3
-    # Z = s Y + c2 (Y a^T + a^T Y) + c3 (Y a2^T + a^T Y a^T + a2^T Y) into Q[1] (a2^T is no longer
-    # needed: its products are in Q[4], Q[5]); written out, not as a closure (compile time)
-    Z = Q[1]
-    for r in range(4):
-        for c in range(4):
-            ayat = Q[3, r, 0] * aT[0, c] + Q[3, r, 1] * aT[1, c] + Q[3, r, 2] * aT[2, c] + Q[3, r, 3] * aT[3, c]
-            Z[r, c] = s * Y[r, c] + c2 * (Q[2, r, c] + Q[3, r, c]) + c3 * (Q[4, r, c] + ayat + Q[5, r, c])
-    g[0] = Z[0, 1]
-    g[1] = Z[2, 3] - Z[3, 2] + scal * 2.0 * eps[1]
-    g[2] = -Z[1, 3] + Z[3, 1] + scal * 2.0 * eps[2]
-    g[3] = Z[1, 2] - Z[2, 1] + scal * 2.0 * eps[3]
+    g[0] = _z_entry(Y, A, A2, M, s, c2, c3, 0, 1)
+    g[1] = (_z_entry(Y, A, A2, M, s, c2, c3, 2, 3) - _z_entry(Y, A, A2, M, s, c2, c3, 3, 2)
+            + scal * 2.0 * eps[1])
+    g[2] = (-_z_entry(Y, A, A2, M, s, c2, c3, 1, 3) + _z_entry(Y, A, A2, M, s, c2, c3, 3, 1)
+            + scal * 2.0 * eps[2])
+    g[3] = (_z_entry(Y, A, A2, M, s, c2, c3, 1, 2) - _z_entry(Y, A, A2, M, s, c2, c3, 2, 1)
+            + scal * 2.0 * eps[3])
