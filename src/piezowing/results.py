@@ -6,7 +6,6 @@ import json
 
 import numpy as np
 import xarray as xr
-from numba import njit
 
 from . import __version__
 from .beam.kinematics import forward
@@ -17,19 +16,24 @@ COMPONENTS = ["eps_x", "kappa_x", "kappa_y", "kappa_z"]
 STRAIN_UNITS = "eps_x: 1, kappa_x/kappa_y/kappa_z: 1/m"
 
 
-@njit(cache=True)
 def _node_history(X, V, ns, lengths, joints, h_root, idx):
+    """Positions, velocities and frames of the nodes ``idx`` for every stored state.
+
+    A Python loop over :func:`~piezowing.beam.kinematics.forward`, which the residual has compiled
+    already: a compiled loop of its own cost ~1 s of first-run compile time (Numba optimizes the
+    kinematics again in every kernel that calls them) to save ~5 us per stored state.
+    """
     nt = X.shape[0]
     pos = np.zeros((nt, idx.shape[0], 3))
     vel = np.zeros((nt, idx.shape[0], 3))
     frames = np.zeros((nt, idx.shape[0], 3, 3))
     z = np.zeros(ns)
     for k in range(nt):
-        H, Hd, _, _, _ = forward(X[k, :ns], V[k, :ns], z, lengths, joints, h_root)
-        for j in range(idx.shape[0]):
-            pos[k, j] = H[idx[j], 0]
-            vel[k, j] = Hd[idx[j], 0]
-            frames[k, j] = H[idx[j], 1:]
+        H, Hd, _, _, _ = forward(np.ascontiguousarray(X[k, :ns], dtype=float),
+                                 np.ascontiguousarray(V[k, :ns], dtype=float), z, lengths, joints, h_root)
+        pos[k] = H[idx, 0]
+        vel[k] = Hd[idx, 0]
+        frames[k] = H[idx, 1:]
     return pos, vel, frames
 
 

@@ -355,6 +355,10 @@ def element_eval(eps, v, acc, s, P, E, dEv, dEa, d2E):
                          + 2.0 * c3 * (P[11, i, j] + P[12, i, j] + P[13, i, j]))
 
 
+_ZR = (0, 2, 3, 1, 3, 1, 2)
+_ZC = (1, 3, 2, 3, 1, 2, 1)
+
+
 @njit(cache=True)
 def _z_entry(Y, A, A2, M, s, c2, c3, r, c):
     """Entry (r, c) of Z = s Y + c2 (Y a^T + a^T Y) + c3 (Y a2^T + a^T Y a^T + a2^T Y), M = a^T Y."""
@@ -392,10 +396,19 @@ def grad_inner_into(eps, s, Y, P, Q, g):
             ya2 += Y[i, j] * P[1, i, j]
             ya3 += Y[i, j] * P[2, i, j]
     scal = c2m * ya2 + c3m * ya3
-    g[0] = _z_entry(Y, A, A2, M, s, c2, c3, 0, 1)
-    g[1] = (_z_entry(Y, A, A2, M, s, c2, c3, 2, 3) - _z_entry(Y, A, A2, M, s, c2, c3, 3, 2)
-            + scal * 2.0 * eps[1])
-    g[2] = (-_z_entry(Y, A, A2, M, s, c2, c3, 1, 3) + _z_entry(Y, A, A2, M, s, c2, c3, 3, 1)
-            + scal * 2.0 * eps[2])
-    g[3] = (_z_entry(Y, A, A2, M, s, c2, c3, 1, 2) - _z_entry(Y, A, A2, M, s, c2, c3, 2, 1)
-            + scal * 2.0 * eps[3])
+    # the seven entries (r, c) of Z that the strain directions select, through one call site with
+    # run-time indices (literal indices would compile one specialization of _z_entry each)
+    zz = Q[1]  # entry q at (q // 4, q % 4)
+    for q in range(7):
+        zz[q // 4, q % 4] = _z_entry(Y, A, A2, M, s, c2, c3, _ZR[q], _ZC[q])
+    z01 = zz[0, 0]
+    z23 = zz[0, 1]
+    z32 = zz[0, 2]
+    z13 = zz[0, 3]
+    z31 = zz[1, 0]
+    z12 = zz[1, 1]
+    z21 = zz[1, 2]
+    g[0] = z01
+    g[1] = z23 - z32 + scal * 2.0 * eps[1]
+    g[2] = -z13 + z31 + scal * 2.0 * eps[2]
+    g[3] = z12 - z21 + scal * 2.0 * eps[3]
