@@ -1,0 +1,47 @@
+"""Start-up guard: every compiled kernel on the simulation path is compiled once.
+
+A compiled caller that passes a literal constant to another kernel makes Numba compile a second,
+literal-typed specialization of it (the tangent kernel was compiled twice that way, ~2-3 s of the
+first start-up, docs/performance.md). The check runs a short simulation in a fresh process with an
+empty kernel cache (a cached run does not show which specializations its callers were compiled
+against) and lists every kernel with more than one compiled signature.
+"""
+
+import os
+import subprocess
+import sys
+import tempfile
+
+CODE = r"""
+import numba
+import piezowing as pw
+import piezowing.beam.expmap, piezowing.beam.kinematics, piezowing.system
+import piezowing.solvers.genalpha, piezowing.aero.inflow
+c = pw.load_case("seed_wing_lco_harvesting")
+c = c.model_copy(update={"analysis": c.analysis.model_copy(update={"t_end_s": 0.01})})
+pw.run(c)
+seen = set()
+for name, mod in list(sys.modules.items()):
+    if not name.startswith("piezowing"):
+        continue
+    for attr in vars(mod).values():
+        if isinstance(attr, numba.core.registry.CPUDispatcher) and id(attr) not in seen:
+            seen.add(id(attr))
+            if len(attr.signatures) > 1:
+                print("MULTI", attr.py_func.__module__, attr.py_func.__name__,
+                      [str(s) for s in attr.signatures])
+print("KERNELS", sum(1 for _ in seen))
+"""
+
+
+def test_one_specialization_per_kernel_on_the_simulation_path():
+    with tempfile.TemporaryDirectory() as d:
+        env = dict(os.environ, NUMBA_CACHE_DIR=d)
+        out = subprocess.run([sys.executable, "-c", "import sys\n" + CODE], env=env, capture_output=True,
+                             text=True, timeout=900)
+    assert out.returncode == 0, out.stderr[-3000:]
+    lines = out.stdout.splitlines()
+    n_kernels = int([ln for ln in lines if ln.startswith("KERNELS")][0].split()[1])
+    assert n_kernels > 20  # the listing saw the package's kernels (aeroelastic case with harvesters)
+    multi = [ln for ln in lines if ln.startswith("MULTI")]
+    assert not multi, "kernels compiled more than once (literal-typed or mismatched arguments):\n" + "\n".join(multi)
