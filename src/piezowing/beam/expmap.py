@@ -398,17 +398,10 @@ def grad_inner_into(eps, s, Y, P, Q, g):
     scal = c2m * ya2 + c3m * ya3
     # the seven entries (r, c) of Z that the strain directions select, through one call site with
     # run-time indices (literal indices would compile one specialization of _z_entry each)
-    zz = Q[1]  # entry q at (q // 4, q % 4)
+    z = Q[1]  # workspace: entry q of the list at z[q // 4, q % 4] (a reshaped view costs ~1 us/residual)
     for q in range(7):
-        zz[q // 4, q % 4] = _z_entry(Y, A, A2, M, s, c2, c3, _ZR[q], _ZC[q])
-    z01 = zz[0, 0]
-    z23 = zz[0, 1]
-    z32 = zz[0, 2]
-    z13 = zz[0, 3]
-    z31 = zz[1, 0]
-    z12 = zz[1, 1]
-    z21 = zz[1, 2]
-    g[0] = z01
-    g[1] = z23 - z32 + scal * 2.0 * eps[1]
-    g[2] = -z13 + z31 + scal * 2.0 * eps[2]
-    g[3] = z12 - z21 + scal * 2.0 * eps[3]
+        z[q // 4, q % 4] = _z_entry(Y, A, A2, M, s, c2, c3, _ZR[q], _ZC[q])
+    g[0] = z[0, 0]
+    g[1] = z[0, 1] - z[0, 2] + scal * 2.0 * eps[1]
+    g[2] = -z[0, 3] + z[1, 0] + scal * 2.0 * eps[2]
+    g[3] = z[1, 1] - z[1, 2] + scal * 2.0 * eps[3]

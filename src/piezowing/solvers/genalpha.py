@@ -233,15 +233,13 @@ def inverse_into(A, out, work):
     ``work`` is an n x n scratch array (A is left unchanged).
     """
     n = A.shape[0]
+    big = 0.0
     for i in range(n):
         for j in range(n):
             work[i, j] = A[i, j]
             out[i, j] = 1.0 if i == j else 0.0
-    big = 0.0
-    for i in range(n):
-        for j in range(n):
             big = max(big, abs(A[i, j]))
-    if not (big > 0.0) or not math.isfinite(big):
+    if not (big > 0.0) or not math.isfinite(big):  # all zero, or a NaN / inf entry
         return False
     for c in range(n):
         p = c
@@ -273,25 +271,6 @@ def inverse_into(A, out, work):
                     for j in range(n):
                         out[i, j] -= f * out[c, j]
     return True
-
-
-@njit(cache=True, fastmath={"reassoc", "contract"})  # not nnan/ninf: non-finite values must show
-def matmul_into(A, B, out, alpha, beta_):
-    """out = alpha A B + beta_ out for 2-D arrays (loops in i-k-j order; no BLAS binding)."""
-    n, m = A.shape
-    q = B.shape[1]
-    for i in range(n):
-        if beta_ == 0.0:
-            for j in range(q):
-                out[i, j] = 0.0
-        elif beta_ != 1.0:
-            for j in range(q):
-                out[i, j] *= beta_
-        for k in range(m):
-            aik = alpha * A[i, k]
-            if aik != 0.0:
-                for j in range(q):
-                    out[i, j] += aik * B[k, j]
 
 
 @njit(cache=True)
@@ -341,7 +320,6 @@ def march(x, v, a, at, t, h, n_steps, out_every, am, af, beta, gamma, rtol, max_
     n = x.shape[0]
     ns = 4 * sa.lengths.shape[0]
     vref = np.zeros(n)
-    a_prev = a_hist.copy()
     bp = beta * (1.0 - af) / (1.0 - am)
     gp = gamma * (1.0 - af) / (1.0 - am)
     cx = bp * h * h
@@ -364,7 +342,7 @@ def march(x, v, a, at, t, h, n_steps, out_every, am, af, beta, gamma, rtol, max_
         for i in range(n):
             if predictor == 2:
                 # linear extrapolation of the accelerations from the last two steps (smooth motions)
-                a1[i] = 2.0 * a[i] - a_prev[i]
+                a1[i] = 2.0 * a[i] - a_hist[i]
             elif predictor == 1:
                 # constant velocity: V_{n+1} = V_n, i.e. At_{n+1} = -(1 - gamma)/gamma At_n; suits
                 # motions dominated by stiff (h omega >> 1) components
@@ -404,7 +382,6 @@ def march(x, v, a, at, t, h, n_steps, out_every, am, af, beta, gamma, rtol, max_
         finite = True
         for i in range(n):
             at[i] = ((1.0 - af) * a1[i] + af * a[i] - am * at[i]) / (1.0 - am)
-            a_prev[i] = a[i]
             a_hist[i] = a[i]
             x[i] = x1[i]
             v[i] = v1[i]
