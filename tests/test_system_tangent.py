@@ -85,3 +85,43 @@ def test_mass_columns_exact_for_the_linear_dependence(lco_state):
     r1 = residual(x, v, a, 0.0, 1.0, sa)
     # the residual is linear in A: r(A) - r(0) = M A to round-off of the residual's terms
     np.testing.assert_allclose(r1 - r0, M @ a, rtol=0, atol=1e-9 * np.abs(M @ a).max())
+
+
+def test_evaluate_modes_agree(lco_state):
+    """evaluate's residual, tangent and energy modes are one kernel: each mode gives what it
+    gives alone (the residual it returns while filling the tangent or the powers is the same)."""
+    from piezowing.system import evaluate, powers
+
+    sa, x, v, a, cx, cv, ns = lco_state
+    n = x.size
+    xs = block_scales(sa)
+    r = residual(x, v, a, 0.0, 1.0, sa)
+    S = np.zeros((n, n))
+    pw7 = np.zeros(7)
+    r_t = evaluate(x, v, a, 0.0, 1.0, sa, S, n, cx, cv, 1.0, xs, False, pw7)
+    np.testing.assert_array_equal(r_t, r)  # same arithmetic: bit-identical
+    np.testing.assert_array_equal(S, tangent_fd(x, v, a, 0.0, 1.0, cx, cv, 1.0, xs, sa))
+    np.testing.assert_array_equal(pw7, np.array(powers(x, v, a, 0.0, sa)))
+    only = np.zeros(7)
+    r_p = evaluate(x, v, a, 0.0, 1.0, sa, np.zeros((0, 0)), -1, 0.0, 0.0, 0.0, np.zeros(0), False, only)
+    np.testing.assert_array_equal(only, pw7)
+    i_in = n - sa.strip_b.size * sa.infl_b.size
+    assert not np.any(r_p[:i_in])  # the energies-only mode skips the generalized forces
+
+
+def test_aerodynamics_do_not_see_mass_proportional_damping(lco_state):
+    """The apparent mass and the inflow forcing use the structural acceleration itself; the
+    mass-proportional damping force alpha M hdot enters the inertial forces only (a bug found
+    when the residual and the energy accounting were merged: the strips saw hddot + alpha hdot)."""
+    sa, x, v, a, cx, cv, ns = lco_state
+    ne = sa.lengths.shape[0]
+    rs = [residual(x, v, a, 0.0, 1.0, sa._replace(mass_damping=np.full(ne, al))) for al in (0.0, 2.0, 4.0)]
+    # inflow rows: independent of alpha (exactly: the same arithmetic)
+    i_in = rs[0].size - sa.strip_b.size * sa.infl_b.size
+    np.testing.assert_array_equal(rs[1][i_in:], rs[0][i_in:])
+    np.testing.assert_array_equal(rs[2][i_in:], rs[0][i_in:])
+    # strain rows: the damping force is linear in alpha (round-off of the residual's terms)
+    d1 = rs[1][:ns] - rs[0][:ns]
+    d2 = rs[2][:ns] - rs[0][:ns]
+    assert np.abs(d1).max() > 0
+    np.testing.assert_allclose(d2, 2.0 * d1, rtol=0, atol=1e-9 * np.abs(d2).max())

@@ -14,7 +14,7 @@ def _numba_cache_dir() -> None:
 
     Numba invalidates a cached function only when its own file changes, not when a kernel it
     calls does; a cache directory per source hash makes every edit or upgrade start clean.
-    An explicit NUMBA_CACHE_DIR is respected. Also sets NUMBA_OPT=2 unless it is set already
+    An explicit NUMBA_CACHE_DIR is respected. Also sets NUMBA_OPT=1 unless it is set already
     (or numba was imported first).
     """
     import hashlib
@@ -22,9 +22,11 @@ def _numba_cache_dir() -> None:
     import sys
     from pathlib import Path
 
-    # LLVM optimization level of the kernels: 2 compiles in about half the time of numba's
-    # default 3 and runs the time-stepping loop as fast (benchmarks/run_all.py); NUMBA_OPT wins
-    opt = os.environ.setdefault("NUMBA_OPT", "2") if "numba" not in sys.modules else "preset"
+    # LLVM optimization level of the kernels: 2 compiled in about half the time of numba's
+    # default 3, 1 in ~10 % less than 2 (18 vs 20 s fresh), and the time-stepping loop runs as
+    # fast at all three (limit cycle: 306-308 us/step at 1 and 2; benchmarks/run_all.py);
+    # NUMBA_OPT wins
+    opt = os.environ.setdefault("NUMBA_OPT", "1") if "numba" not in sys.modules else "preset"
     if "NUMBA_CACHE_DIR" in os.environ:
         return
     root = Path(__file__).parent

@@ -363,9 +363,12 @@ def aero_strips(t, H, Hd, Hdd, lam, lamd, sa, F, r_in):
             r_in[e * N + i] = b * acc + ydot * lam[e * N + i] - b * sa.infl_c[i] * forcing
 
 
-@njit(cache=True)
-def residual(x, v, a, t, lf, sa):
-    """Full residual r(X, V, A, t) with external loads (and prescribed voltages) scaled by ``lf``."""
+@njit(cache=True, inline="always")  # one call site (evaluate); kept apart for reading
+def _residual_body(x, v, a, t, lf, sa, pw, powers_only):
+    """Residual r(X, V, A, t); with ``pw`` of length 7 also the powers (see :func:`_powers_into`).
+
+    ``powers_only`` skips the generalized forces (the residual returned is then zero).
+    """
     ne = sa.lengths.shape[0]
     ns = 4 * ne
     npo = sa.port_Cp.shape[0]
@@ -377,8 +380,16 @@ def residual(x, v, a, t, lf, sa):
     epsd = v[:ns]
     epsdd = a[:ns]
     H, Hd, Hdd, Es, Ap = forward(eps, epsd, epsdd, sa.lengths, sa.joints, sa.h_root)
-    # (explicit loops instead of array expressions throughout: each of those compiles to a
-    # kernel of its own, which adds up to seconds of first-run compile time)
+    Fe = external_forces(t, lf, H, sa)
+    if nin > 0:
+        aero_strips(t, H, Hd, Hdd, v[i_in:], a[i_in:], sa, Fe, r[i_in:])
+    if pw.shape[0] == 7:
+        _powers_into(x, v, a, Hd, Fe, sa, pw)
+    if powers_only:
+        return r
+    # mass-proportional damping: inertial forces of hddot + alpha hdot (after the aerodynamics,
+    # whose apparent mass sees the motion itself). Explicit loops instead of array expressions
+    # throughout: each of those compiles to a kernel of its own (seconds of first-run compile time)
     for e in range(ne):
         al = sa.mass_damping[e]
         if al != 0.0:
@@ -387,9 +398,6 @@ def residual(x, v, a, t, lf, sa):
                     for j in range(3):
                         Hdd[3 * e + k, i, j] += al * Hd[3 * e + k, i, j]
     Fi = inertial_forces(Hdd, sa.lengths, sa.mass_sec)
-    Fe = external_forces(t, lf, H, sa)
-    if nin > 0:
-        aero_strips(t, H, Hd, Hdd, v[i_in:], a[i_in:], sa, Fe, r[i_in:])
     for m in range(3 * ne):
         for i in range(4):
             for j in range(3):
@@ -398,13 +406,13 @@ def residual(x, v, a, t, lf, sa):
     for i in range(ns):
         r[i] = gen[i]
     # stiffness and damping (element K_e = l_e K_s)
-    de = eps - sa.eps0
     for e in range(ne):
         le = sa.lengths[e]
         for i in range(4):
             acc = 0.0
             for j in range(4):
-                acc += le * (sa.stiffness[e, i, j] * de[4 * e + j] + sa.damping[e, i, j] * epsd[4 * e + j])
+                acc += le * (sa.stiffness[e, i, j] * (eps[4 * e + j] - sa.eps0[4 * e + j])
+                             + sa.damping[e, i, j] * epsd[4 * e + j])
             r[4 * e + i] += acc
     # electrical ports
     for p in range(npo):
@@ -432,22 +440,18 @@ def residual(x, v, a, t, lf, sa):
 
 
 @njit(cache=True)
-def powers(x, v, a, t, sa):
-    """Instantaneous energies and powers for the energy balance (FORMULATION.md sec. 4).
+def _powers_into(x, v, a, Hd, Fe, sa, pw):
+    """Energies and powers for the energy balance (FORMULATION.md sec. 4) into ``pw``.
 
-    Returns (kinetic, strain, electric_stored, p_ext, p_damp, p_load, p_source).
+    ``pw`` = (kinetic, strain, electric_stored, p_ext, p_damp, p_load, p_source); ``Fe`` are the
+    nodal external (and aerodynamic) generalized forces, ``Hd`` the nodal rates.
     """
     ne = sa.lengths.shape[0]
     ns = 4 * ne
     npo = sa.port_Cp.shape[0]
     nrl = sa.rl_R.shape[0]
-    eps = x[:ns]
-    epsd = v[:ns]
-    H, Hd, Hdd, _, _ = forward(eps, epsd, a[:ns], sa.lengths, sa.joints, sa.h_root)
-    nin = sa.strip_b.shape[0] * sa.infl_b.shape[0]
-    i_in = ns + npo + nrl
     # T = 1/2 hdot^T M hdot and the mass-proportional damping power alpha hdot^T M hdot, from
-    # one product M hdot (loops rather than array expressions: first-run compile time)
+    # one product M hdot
     Fm = inertial_forces(Hd, sa.lengths, sa.mass_sec)
     T = 0.0
     p_mass_damp = 0.0
@@ -459,24 +463,21 @@ def powers(x, v, a, t, sa):
                     te += Fm[3 * e + k, i, j] * Hd[3 * e + k, i, j]
         T += 0.5 * te
         p_mass_damp += sa.mass_damping[e] * te
-    Fe = external_forces(t, 1.0, H, sa)
-    if nin > 0:
-        r_dummy = np.zeros(nin)
-        aero_strips(t, H, Hd, Hdd, v[i_in:], a[i_in:], sa, Fe, r_dummy)
     p_ext = 0.0
     for m in range(3 * ne):
         for i in range(4):
             for j in range(3):
                 p_ext += Fe[m, i, j] * Hd[m, i, j]
-    de = eps - sa.eps0
     U = 0.0
     p_damp = 0.0
     for e in range(ne):
         le = sa.lengths[e]
         for i in range(4):
+            di = x[4 * e + i] - sa.eps0[4 * e + i]
             for j in range(4):
-                U += 0.5 * le * de[4 * e + i] * sa.stiffness[e, i, j] * de[4 * e + j]
-                p_damp += le * epsd[4 * e + i] * sa.damping[e, i, j] * epsd[4 * e + j]
+                dj = x[4 * e + j] - sa.eps0[4 * e + j]
+                U += 0.5 * le * di * sa.stiffness[e, i, j] * dj
+                p_damp += le * v[4 * e + i] * sa.damping[e, i, j] * v[4 * e + j]
     p_damp += p_mass_damp
     E_el = 0.0
     p_load = 0.0
@@ -485,10 +486,10 @@ def powers(x, v, a, t, sa):
         vp = v[ns + p]
         E_el += 0.5 * sa.port_Cp[p] * vp * vp
         if sa.port_kind[p] == PORT_PRESCRIBED:
-            i_in = sa.port_Cp[p] * a[ns + p]
+            i_p = sa.port_Cp[p] * a[ns + p]
             for i in range(ns):
-                i_in += sa.port_B[p, i] * epsd[i]
-            p_src += vp * i_in
+                i_p += sa.port_B[p, i] * v[i]
+            p_src += vp * i_p
         else:
             for q in range(npo):
                 p_load += vp * sa.port_G[p, q] * v[ns + q]
@@ -496,27 +497,48 @@ def powers(x, v, a, t, sa):
         ik = v[ns + npo + k]
         E_el += 0.5 * sa.rl_L[k] * ik * ik
         p_load += sa.rl_R[k] * ik * ik
-    return T, U, E_el, p_ext, p_damp, p_load, p_src
+    pw[0] = T
+    pw[1] = U
+    pw[2] = E_el
+    pw[3] = p_ext
+    pw[4] = p_damp
+    pw[5] = p_load
+    pw[6] = p_src
 
 
 @njit(cache=True)
-def tangent_fd_into(S, j1, x, v, a, t, lf, cx, cv, ca, xscale, sa, skip_ext):
-    """Columns ``0:j1`` of the tangent ``cx dr/dX + cv dr/dV + ca dr/dA`` into ``S`` (in place).
+def evaluate(x, v, a, t, lf, sa, S, j1, cx, cv, ca, xscale, skip_ext, pw):
+    """The system's compiled evaluation: the residual and, on request, tangent columns and powers.
 
-    One-sided differences of the residual; the residual is O(ne), so the n columns cost
-    O(ne^2). The time integrator reuses the tangent over many steps, refreshes only the twist
-    and bending columns (``skip_ext`` skips the extension columns, which ``EA`` dominates: the
-    configuration dependence lives in the others) when Newton slows down, and all of them when
-    that is not enough.
+    Returns the residual ``r(X, V, A, t)`` with external loads (and prescribed voltages) scaled
+    by ``lf``.
+
+    * ``j1 > 0``: also columns ``0:j1`` of the tangent ``cx dr/dX + cv dr/dV + ca dr/dA`` into
+      ``S`` by one-sided differences of the residual (O(ne) each, so O(ne^2) in all);
+      ``skip_ext`` skips the extension columns, which ``EA`` dominates (the time integrator
+      refreshes only the twist and bending columns, which follow the configuration).
+    * ``pw`` of length 7: the energies and powers at (X, V, A) into it (:func:`_powers_into`);
+      ``j1 < 0`` then skips the residual (zeros are returned).
+
+    One kernel for the three: every compiled kernel that calls the kinematics re-optimizes all
+    of their code when it is first compiled, so a tangent and an energy kernel of their own
+    would cost seconds of first-run compile time each.
     """
     ns = 4 * sa.lengths.shape[0]
-    xp = x.copy()
-    vp = v.copy()
-    ap = a.copy()
-    # one call site of the residual (pass -1 is the unperturbed one): the compiled tangent
-    # then holds one inlined copy of it, not two (first-run compile time)
-    r0 = np.empty(S.shape[0])
-    for j in range(-1, j1):
+    n = x.shape[0]
+    r0 = np.empty(n)
+    if j1 > 0:
+        xp = x.copy()
+        vp = v.copy()
+        ap = a.copy()
+    else:
+        xp = x
+        vp = v
+        ap = a
+    nopw = pw[:0]
+    # one call site of the residual body (pass -1 is the unperturbed one): the kernel holds one
+    # inlined copy of it
+    for j in range(-1, max(j1, 0)):
         if skip_ext and j >= 0 and j < ns and j % 4 == 0:
             continue
         h = 1.0
@@ -537,19 +559,52 @@ def tangent_fd_into(S, j1, x, v, a, t, lf, cx, cv, ca, xscale, sa, skip_ext):
             xp[j] = x[j] + cx * h
             vp[j] = v[j] + cv * h
             ap[j] = a[j] + ca * h
-        rp = residual(xp, vp, ap, t, lf, sa)
+        rp = _residual_body(xp, vp, ap, t, lf, sa, pw if j < 0 else nopw, j1 < 0)
         if j < 0:
-            r0[:] = rp
+            for i in range(n):
+                r0[i] = rp[i]
             continue
         xp[j] = x[j]
         vp[j] = v[j]
         ap[j] = a[j]
         for i in range(S.shape[0]):
             S[i, j] = (rp[i] - r0[i]) / h
+    return r0
+
+
+def residual(x, v, a, t, lf, sa):
+    """Full residual r(X, V, A, t) with external loads (and prescribed voltages) scaled by ``lf``.
+
+    (The Python-side entry of :func:`evaluate` for the residual alone; compiled callers use
+    :func:`evaluate` itself: a compiled wrapper would re-optimize the whole kinematics again.)
+    """
+    e = np.empty(0)
+    return evaluate(x, v, a, float(t), float(lf), sa, np.empty((0, 0)), 0, 0.0, 0.0, 0.0, e, False, e)
+
+
+def powers(x, v, a, t, sa):
+    """Instantaneous energies and powers for the energy balance (FORMULATION.md sec. 4).
+
+    Returns (kinetic, strain, electric_stored, p_ext, p_damp, p_load, p_source).
+    """
+    pw = np.zeros(7)
+    x = np.ascontiguousarray(x, dtype=float)
+    evaluate(x, np.ascontiguousarray(v, dtype=float), np.ascontiguousarray(a, dtype=float), float(t), 1.0, sa,
+             np.empty((0, 0)), -1, 0.0, 0.0, 0.0, np.empty(0), False, pw)
+    return tuple(float(p) for p in pw)
+
+
+def tangent_fd_into(S, j1, x, v, a, t, lf, cx, cv, ca, xscale, sa, skip_ext):
+    """Columns ``0:j1`` of the tangent ``cx dr/dX + cv dr/dV + ca dr/dA`` into ``S`` (in place).
+
+    One-sided differences of the residual (see :func:`evaluate`).
+    """
+    evaluate(x, v, a, float(t), float(lf), sa, S, int(j1), float(cx), float(cv), float(ca), xscale,
+             bool(skip_ext), np.empty(0))
 
 
 def tangent_fd(x, v, a, t, lf, cx, cv, ca, xscale, sa):
-    """The whole tangent ``cx dr/dX + cv dr/dV + ca dr/dA`` (see :func:`tangent_fd_into`)."""
+    """The whole tangent ``cx dr/dX + cv dr/dV + ca dr/dA`` (see :func:`evaluate`)."""
     n = x.shape[0]
     S = np.zeros((n, n))
     tangent_fd_into(S, n, x, v, a, t, lf, cx, cv, ca, xscale, sa, False)
@@ -567,6 +622,12 @@ def tangent_central(x, v, a, t, lf, which, xscale, sa):
     """Central-difference derivative of the residual w.r.t. X (0), V (1) or A (2)."""
     n = x.shape[0]
     S = np.zeros((n, n))
+    # residual-only mode of evaluate, its mode arguments as runtime values (literal constants
+    # would compile another specialization)
+    S0 = np.empty((0, 0))
+    e0 = np.empty(0)
+    jz = n - n
+    bf = n < 0
     for j in range(n):
         h = 1.0e-6 * max(abs(x[j]), xscale[j])
         xp = x.copy()
@@ -584,7 +645,10 @@ def tangent_central(x, v, a, t, lf, which, xscale, sa):
         else:
             ap[j] += h
             am[j] -= h
-        S[:, j] = (residual(xp, vp, ap, t, lf, sa) - residual(xm, vm, am, t, lf, sa)) / (2.0 * h)
+        rp = evaluate(xp, vp, ap, t, lf, sa, S0, jz, 0.0, 0.0, 0.0, e0, bf, e0)
+        rm = evaluate(xm, vm, am, t, lf, sa, S0, jz, 0.0, 0.0, 0.0, e0, bf, e0)
+        for i in range(n):
+            S[i, j] = (rp[i] - rm[i]) / (2.0 * h)
     return S
 
 

@@ -96,13 +96,18 @@ def forward(eps, v, a, lengths, joints, h_root):
         Hd0 = Hd[n0]
         Hdd0 = Hdd[n0]
         element_basis(ee, ve, ae, P)
-        Apow[e, 0] = P[0]
-        Apow[e, 1] = P[1]
-        Apow[e, 2] = P[2]
+        # element-wise copies: an array assignment (Apow[e, 0] = P[0]) compiles NumPy's
+        # broadcasting checks with their formatted error messages, ~2 s of first-run compile time
+        for q in range(3):
+            for i in range(4):
+                for j in range(4):
+                    Apow[e, q, i, j] = P[q, i, j]
         for k in range(2):
             s = 0.5 * lengths[e] * (k + 1)
             element_eval(ee, ve, ae, s, P, E, dEv, dEa, d2E)
-            Es[e, k] = E
+            for i in range(4):
+                for j in range(4):
+                    Es[e, k, i, j] = E[i, j]
             n = n0 + k + 1
             mm43_into(E, H0, H[n])
             mm43_into(dEv, H0, t1)

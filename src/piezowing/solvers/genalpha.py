@@ -26,7 +26,7 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
-from ..system import powers, residual, tangent_fd_into
+from ..system import evaluate
 
 
 @dataclass(frozen=True)
@@ -137,13 +137,17 @@ def _newton(x1, v1, a1, t1, cx, cv, Sinv, atol, rtol, vref, max_iter, contractio
     drifts with the configuration between refreshes; the update is kept for later steps.
     """
     n = x1.shape[0]
+    # residual-only mode of evaluate; its mode arguments are runtime values (literal constants
+    # would compile another specialization of it)
+    S0 = np.empty((0, 0))
+    e0 = np.empty(0)
     prev_err = 1e300
     err0 = 1e300
     s_old = np.empty(n)
     g = np.empty(n)
     w = np.empty(n)
     for it in range(max_iter):
-        r = residual(x1, v1, a1, t1, 1.0, sa)
+        r = evaluate(x1, v1, a1, t1, 1.0, sa, S0, n - n, 0.0, 0.0, 0.0, e0, n < 0, e0)
         matvec_into(Sinv, r, g)
         if broyden and it > 0:
             # secant pair (s, y = r - r_old); the matrix that produced s gives Sinv r_old = -s,
@@ -199,7 +203,11 @@ def _newton(x1, v1, a1, t1, cx, cv, Sinv, atol, rtol, vref, max_iter, contractio
 @njit(cache=True, inline="always")  # glue: inlined so its callees are optimized once, in march
 def _record(x, v, a, t, h, W, p_prev, sa, out_t, out_x, out_v, out_a, out_e, i_out, store):
     """Accumulate the energy terms over the step (trapezoidal) and store the state if asked."""
-    T, U, Eel, pe, pd, pl, ps = powers(x, v, a, t, sa)
+    n = x.shape[0]
+    pw = np.empty(7)
+    # energies-only mode of evaluate (j1 < 0), mode arguments as runtime values
+    evaluate(x, v, a, t, 1.0, sa, np.empty((0, 0)), -1 - (n - n), 0.0, 0.0, 0.0, np.empty(0), n < 0, pw)
+    T, U, Eel, pe, pd, pl, ps = pw[0], pw[1], pw[2], pw[3], pw[4], pw[5], pw[6]
     W[0] += 0.5 * h * (p_prev[0] + pe)
     W[1] += 0.5 * h * (p_prev[1] + pd)
     W[2] += 0.5 * h * (p_prev[2] + pl)
@@ -210,9 +218,10 @@ def _record(x, v, a, t, h, W, p_prev, sa, out_t, out_x, out_v, out_a, out_e, i_o
     p_prev[3] = ps
     if store and i_out < out_t.shape[0]:
         out_t[i_out] = t
-        out_x[i_out] = x
-        out_v[i_out] = v
-        out_a[i_out] = a
+        for i in range(x.shape[0]):
+            out_x[i_out, i] = x[i]
+            out_v[i_out, i] = v[i]
+            out_a[i_out, i] = a[i]
         out_e[i_out, 0] = T
         out_e[i_out, 1] = U
         out_e[i_out, 2] = Eel
@@ -273,6 +282,31 @@ def inverse_into(A, out, work):
     return True
 
 
+@njit(cache=True, fastmath={"reassoc", "contract"})  # not nnan/ninf: non-finite values must show
+def gemm_into(A, B, C, alpha, beta):
+    """C = beta C + alpha A B (loops, row by row; zero entries of A are skipped).
+
+    Written out rather than ``@``: NumPy's BLAS binding and the array expressions around it cost
+    about 1 s of first-run compile time. The row-by-row order vectorizes, and skipping zeros of
+    A makes products with the block-diagonal inverse of the first-order block nearly free.
+    """
+    n = A.shape[0]
+    m = A.shape[1]
+    p = B.shape[1]
+    for i in range(n):
+        if beta == 0.0:
+            for j in range(p):
+                C[i, j] = 0.0
+        elif beta != 1.0:
+            for j in range(p):
+                C[i, j] *= beta
+        for k in range(m):
+            f = alpha * A[i, k]
+            if f != 0.0:
+                for j in range(p):
+                    C[i, j] += f * B[k, j]
+
+
 @njit(cache=True)
 def block_inverse(S, ns, Di, BDi, Sinv, full):
     """Sinv = S^-1 by blocks: strains (first ``ns``) and the first-order states (the rest).
@@ -280,26 +314,61 @@ def block_inverse(S, ns, Di, BDi, Sinv, full):
     With S = [[A, B], [C, D]], the inverse of D and B D^-1 are kept from the last ``full``
     call; a refresh of the strain columns (A, C) then costs the ns x ns Schur complement
     Z = A - B D^-1 C and five products, about a third of a full inversion. Returns False when
-    a block is singular.
+    a block is singular. (Element-wise copies throughout: array assignments and expressions
+    each compile NumPy's broadcasting machinery, seconds of first-run compile time.)
     """
     n = S.shape[0]
     if ns == n:
         return inverse_into(S, Sinv, np.empty((n, n)))
     m = n - ns
-    # the inverses are written out (inverse_into), the products use BLAS (much faster than loops)
-    C = np.ascontiguousarray(S[ns:, :ns])
+    C = np.empty((m, ns))
+    for i in range(m):
+        for j in range(ns):
+            C[i, j] = S[ns + i, j]
     if full:
-        if not inverse_into(np.ascontiguousarray(S[ns:, ns:]), Di, np.empty((m, m))):
+        D = np.empty((m, m))
+        B = np.empty((ns, m))
+        for i in range(m):
+            for j in range(m):
+                D[i, j] = S[ns + i, ns + j]
+        for i in range(ns):
+            for j in range(m):
+                B[i, j] = S[i, ns + j]
+        if not inverse_into(D, Di, np.empty((m, m))):
             return False
-        BDi[:, :] = np.ascontiguousarray(S[:ns, ns:]) @ Di
+        gemm_into(B, Di, BDi, 1.0, 0.0)
+    Z = np.empty((ns, ns))
+    for i in range(ns):
+        for j in range(ns):
+            Z[i, j] = S[i, j]
+    gemm_into(BDi, C, Z, -1.0, 1.0)
     Zi = np.empty((ns, ns))
-    if not inverse_into(S[:ns, :ns] - BDi @ C, Zi, np.empty((ns, ns))):
+    S12 = np.empty((ns, m))
+    S21 = np.empty((m, ns))
+    S22 = np.empty((m, m))
+    if not inverse_into(Z, Zi, np.empty((ns, ns))):
         return False
-    DCZ = (Di @ C) @ Zi
-    Sinv[:ns, :ns] = Zi
-    Sinv[:ns, ns:] = -(Zi @ BDi)
-    Sinv[ns:, :ns] = -DCZ
-    Sinv[ns:, ns:] = Di + DCZ @ BDi
+    # Sinv = [[Zi, -Zi BDi], [-DiC Zi, Di + DiC Zi BDi]] with DiC = Di C; D^-1 is block diagonal
+    # (one block per strip, one for the circuits) and C lower block-triangular (a strip sees the
+    # strains upstream of it), so the products with DiC on the left skip about half their terms
+    DiC = np.empty((m, ns))
+    gemm_into(Di, C, DiC, 1.0, 0.0)
+    gemm_into(Zi, BDi, S12, -1.0, 0.0)
+    gemm_into(DiC, Zi, S21, -1.0, 0.0)
+    for i in range(m):
+        for j in range(m):
+            S22[i, j] = Di[i, j]
+    gemm_into(DiC, S12, S22, -1.0, 1.0)
+    for i in range(ns):
+        for j in range(ns):
+            Sinv[i, j] = Zi[i, j]
+        for j in range(m):
+            Sinv[i, ns + j] = S12[i, j]
+    for i in range(m):
+        for j in range(ns):
+            Sinv[ns + i, j] = S21[i, j]
+        for j in range(m):
+            Sinv[ns + i, ns + j] = S22[i, j]
     return True
 
 
@@ -362,8 +431,8 @@ def march(x, v, a, at, t, h, n_steps, out_every, am, af, beta, gamma, rtol, max_
                 v1[i] = v[i] + h * (1.0 - gamma) * at[i] + h * gamma * at1
             if need_refresh or attempt > 0:
                 # routine refresh and first retry: twist and bending columns; second retry: all
-                tangent_fd_into(S, ns if attempt < 2 else n, x1, v1, a1, t1, 1.0, cx, cv, 1.0, xscale, sa,
-                                attempt < 2)
+                evaluate(x1, v1, a1, t1, 1.0, sa, S, ns if attempt < 2 else n, cx, cv, 1.0, xscale, attempt < 2,
+                         np.empty(0))
                 if not block_inverse(S, ns, Di, BDi, Sinv, attempt == 2):
                     return 1, step, t, i_out, n_refresh, n_iter_total
                 n_refresh += 1
@@ -457,7 +526,7 @@ def march_adaptive(x, v, a, at, t, h, t_stop, am, af, beta, gamma, rtol, max_ite
         v1 = v + h * (1.0 - gamma) * at + h * gamma * at1
         if h_tan != h:
             # n < 0: a runtime False (a literal argument would compile a second specialization)
-            tangent_fd_into(S, n, x1, v1, a1, t1, 1.0, cx, cv, 1.0, xscale, sa, n < 0)
+            evaluate(x1, v1, a1, t1, 1.0, sa, S, n, cx, cv, 1.0, xscale, n < 0, np.empty(0))
             if not inverse_into(S, Sinv, work):
                 return 1, steps, t, i_out, h, n_rej, n_iter_total
             h_tan = h
