@@ -8,7 +8,7 @@ import numpy as np
 import xarray as xr
 
 from . import __version__
-from .beam.kinematics import forward
+from .beam.kinematics import forward_into
 from .build import unique_nodes
 from .system import PORT_PRESCRIBED
 
@@ -19,18 +19,24 @@ STRAIN_UNITS = "eps_x: 1, kappa_x/kappa_y/kappa_z: 1/m"
 def _node_history(X, V, ns, lengths, joints, h_root, idx):
     """Positions, velocities and frames of the nodes ``idx`` for every stored state.
 
-    A Python loop over :func:`~piezowing.beam.kinematics.forward`, which the residual has compiled
-    already: a compiled loop of its own cost ~1 s of first-run compile time (Numba optimizes the
-    kinematics again in every kernel that calls them) to save ~5 us per stored state.
+    A Python loop over :func:`~piezowing.beam.kinematics.forward_into`, which the residual has
+    compiled already: a compiled loop of its own cost ~1 s of first-run compile time (Numba
+    optimizes the kinematics again in every kernel that calls them) to save ~5 us per stored state.
     """
     nt = X.shape[0]
+    ne = lengths.shape[0]
     pos = np.zeros((nt, idx.shape[0], 3))
     vel = np.zeros((nt, idx.shape[0], 3))
     frames = np.zeros((nt, idx.shape[0], 3, 3))
     z = np.zeros(ns)
+    H = np.zeros((3 * ne, 4, 3))
+    Hd = np.zeros((3 * ne, 4, 3))
+    Hdd = np.zeros((3 * ne, 4, 3))
+    Es = np.zeros((ne, 2, 4, 4))
+    Ap = np.zeros((ne, 3, 4, 4))
     for k in range(nt):
-        H, Hd, _, _, _ = forward(np.ascontiguousarray(X[k, :ns], dtype=float),
-                                 np.ascontiguousarray(V[k, :ns], dtype=float), z, lengths, joints, h_root)
+        forward_into(0, np.ascontiguousarray(X[k, :ns], dtype=float), np.ascontiguousarray(V[k, :ns], dtype=float),
+                     z, lengths, joints, h_root, H, Hd, Hdd, Es, Ap)
         pos[k] = H[idx, 0]
         vel[k] = Hd[idx, 0]
         frames[k] = H[idx, 1:]

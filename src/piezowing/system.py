@@ -30,7 +30,7 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
-from .beam.kinematics import adjoint, forward, inertial_forces
+from .beam.kinematics import adjoint, forward, forward_into, inertial_forces
 
 
 PORT_NETWORK = 0
@@ -364,10 +364,12 @@ def aero_strips(t, H, Hd, Hdd, lam, lamd, sa, F, r_in):
 
 
 @njit(cache=True, inline="always")  # one call site (evaluate); kept apart for reading
-def _residual_body(x, v, a, t, lf, sa, pw, powers_only):
+def _residual_body(x, v, a, t, lf, sa, pw, powers_only, e0, H, Hd, Hdd, Es, Ap):
     """Residual r(X, V, A, t); with ``pw`` of length 7 also the powers (see :func:`_powers_into`).
 
-    ``powers_only`` skips the generalized forces (the residual returned is then zero).
+    ``powers_only`` skips the generalized forces (the residual returned is then zero). The
+    kinematics go into ``H, Hd, Hdd, Es, Ap``, recomputed from element ``e0`` on (the ones
+    upstream are kept from the previous call: see :func:`~piezowing.beam.kinematics.forward_into`).
     """
     ne = sa.lengths.shape[0]
     ns = 4 * ne
@@ -379,7 +381,7 @@ def _residual_body(x, v, a, t, lf, sa, pw, powers_only):
     eps = x[:ns]
     epsd = v[:ns]
     epsdd = a[:ns]
-    H, Hd, Hdd, Es, Ap = forward(eps, epsd, epsdd, sa.lengths, sa.joints, sa.h_root)
+    forward_into(e0, eps, epsd, epsdd, sa.lengths, sa.joints, sa.h_root, H, Hd, Hdd, Es, Ap)
     Fe = external_forces(t, lf, H, sa)
     if nin > 0:
         aero_strips(t, H, Hd, Hdd, v[i_in:], a[i_in:], sa, Fe, r[i_in:])
@@ -390,14 +392,20 @@ def _residual_body(x, v, a, t, lf, sa, pw, powers_only):
     # mass-proportional damping: inertial forces of hddot + alpha hdot (after the aerodynamics,
     # whose apparent mass sees the motion itself). Explicit loops instead of array expressions
     # throughout: each of those compiles to a kernel of its own (seconds of first-run compile time)
+    # (into a copy: Hdd itself is kept for the next call)
+    Hi = Hdd
+    copied = False
     for e in range(ne):
         al = sa.mass_damping[e]
         if al != 0.0:
+            if not copied:
+                Hi = Hdd.copy()
+                copied = True
             for k in range(3):
                 for i in range(4):
                     for j in range(3):
-                        Hdd[3 * e + k, i, j] += al * Hd[3 * e + k, i, j]
-    Fi = inertial_forces(Hdd, sa.lengths, sa.mass_sec)
+                        Hi[3 * e + k, i, j] += al * Hd[3 * e + k, i, j]
+    Fi = inertial_forces(Hi, sa.lengths, sa.mass_sec)
     for m in range(3 * ne):
         for i in range(4):
             for j in range(3):
@@ -524,7 +532,8 @@ def evaluate(x, v, a, t, lf, sa, S, j1, cx, cv, ca, xscale, skip_ext, pw):
     of their code when it is first compiled, so a tangent and an energy kernel of their own
     would cost seconds of first-run compile time each.
     """
-    ns = 4 * sa.lengths.shape[0]
+    ne = sa.lengths.shape[0]
+    ns = 4 * ne
     n = x.shape[0]
     r0 = np.empty(n)
     if j1 > 0:
@@ -536,9 +545,27 @@ def evaluate(x, v, a, t, lf, sa, S, j1, cx, cv, ca, xscale, skip_ext, pw):
         vp = v
         ap = a
     nopw = pw[:0]
-    # one call site of the residual body (pass -1 is the unperturbed one): the kernel holds one
-    # inlined copy of it
-    for j in range(-1, max(j1, 0)):
+    H = np.zeros((3 * ne, 4, 3))
+    Hd = np.zeros((3 * ne, 4, 3))
+    Hdd = np.zeros((3 * ne, 4, 3))
+    Es = np.zeros((ne, 2, 4, 4))
+    Ap = np.zeros((ne, 3, 4, 4))
+    # passes: the unperturbed one (k = 0), the first-order states' columns (their coordinates
+    # and rates do not enter the kinematics: nothing to recompute), then the strain columns from
+    # the tip inwards, so that each pass recomputes the kinematics from its element on only and
+    # the elements upstream still hold the unperturbed values. One call site of the residual
+    # body: the kernel holds one inlined copy of it.
+    n_first = max(j1 - ns, 0)
+    for k in range(1 + max(j1, 0)):
+        if k == 0:
+            j = -1
+            e0 = 0
+        elif k <= n_first:
+            j = ns + k - 1
+            e0 = ne
+        else:
+            j = min(j1, ns) - 1 - (k - 1 - n_first)
+            e0 = j // 4
         if skip_ext and j >= 0 and j < ns and j % 4 == 0:
             continue
         h = 1.0
@@ -559,7 +586,7 @@ def evaluate(x, v, a, t, lf, sa, S, j1, cx, cv, ca, xscale, skip_ext, pw):
             xp[j] = x[j] + cx * h
             vp[j] = v[j] + cv * h
             ap[j] = a[j] + ca * h
-        rp = _residual_body(xp, vp, ap, t, lf, sa, pw if j < 0 else nopw, j1 < 0)
+        rp = _residual_body(xp, vp, ap, t, lf, sa, pw if j < 0 else nopw, j1 < 0, e0, H, Hd, Hdd, Es, Ap)
         if j < 0:
             for i in range(n):
                 r0[i] = rp[i]

@@ -64,7 +64,7 @@ def forward(eps, v, a, lengths, joints, h_root):
     """Nodal ``H``, ``Hdot = J v`` and ``Hddot = J a + Jdot v``.
 
     Also returns the element propagators ``Es`` (ne, 2, 4, 4) = E(l/2), E(l) and the powers
-    ``Apow`` (ne, 3, 4, 4) = a, a^2, a^3 that :func:`adjoint` reuses. Allocation-free inner loop.
+    ``Apow`` (ne, 3, 4, 4) = a, a^2, a^3 that :func:`adjoint` reuses (see :func:`forward_into`).
     """
     ne = lengths.shape[0]
     H = np.zeros((3 * ne, 4, 3))
@@ -72,6 +72,20 @@ def forward(eps, v, a, lengths, joints, h_root):
     Hdd = np.zeros((3 * ne, 4, 3))
     Es = np.zeros((ne, 2, 4, 4))
     Apow = np.zeros((ne, 3, 4, 4))
+    forward_into(ne - ne, eps, v, a, lengths, joints, h_root, H, Hd, Hdd, Es, Apow)
+    return H, Hd, Hdd, Es, Apow
+
+
+@njit(cache=True)
+def forward_into(e0, eps, v, a, lengths, joints, h_root, H, Hd, Hdd, Es, Apow):
+    """:func:`forward` into given arrays, recomputing elements ``e0, e0 + 1, ...`` only.
+
+    The nodes and propagators of the elements before ``e0`` are taken as they are in the arrays:
+    a perturbation of the strains of element ``e0`` leaves them unchanged, so the tangent's
+    difference columns recompute only the chain downstream of the perturbed element. The root
+    rates ``Hd[0]``, ``Hdd[0]`` must be zero. Allocation-free inner loop.
+    """
+    ne = lengths.shape[0]
     P = np.empty((N_BASIS, 4, 4))
     E = np.empty((4, 4))
     dEv = np.empty((4, 4))
@@ -81,8 +95,9 @@ def forward(eps, v, a, lengths, joints, h_root):
     t2 = np.empty((4, 3))
     t3 = np.empty((4, 3))
     t4 = np.empty((4, 3))
-    mm43_into(joints[0], h_root, H[0])
-    for e in range(ne):
+    if e0 == 0:
+        mm43_into(joints[0], h_root, H[0])
+    for e in range(e0, ne):
         ee = eps[4 * e : 4 * e + 4]
         ve = v[4 * e : 4 * e + 4]
         ae = a[4 * e : 4 * e + 4]
@@ -124,7 +139,6 @@ def forward(eps, v, a, lengths, joints, h_root):
             for i in range(4):
                 for j in range(3):
                     Hdd[n, i, j] = t1[i, j] + 2.0 * t3[i, j] + t4[i, j]
-    return H, Hd, Hdd, Es, Apow
 
 
 @njit(cache=True)
