@@ -29,35 +29,49 @@ _SERIES_X = 4.0
 _NTERMS = 16
 
 
+def _series_coefficients(n_terms):
+    """Taylor coefficients of phi_2, phi_3 in y = -x and those of their first two x-derivatives."""
+    import math as _m
+
+    c2 = [1.0 / _m.factorial(2 * k + 2) for k in range(n_terms)]
+    c3 = [1.0 / _m.factorial(2 * k + 3) for k in range(n_terms)]
+    # d/dx y^k = -k y^(k-1); d2/dx2 y^k = k (k - 1) y^(k-2)
+    d2 = [-(k + 1) * c2[k + 1] for k in range(n_terms - 1)]
+    d3 = [-(k + 1) * c3[k + 1] for k in range(n_terms - 1)]
+    dd2 = [(k + 2) * (k + 1) * c2[k + 2] for k in range(n_terms - 2)]
+    dd3 = [(k + 2) * (k + 1) * c3[k + 2] for k in range(n_terms - 2)]
+    return tuple(tuple(reversed(c)) for c in (c2, c3, d2, d3, dd2, dd3))
+
+
+# highest power first, for Horner's scheme (tuples: compile-time constants of the kernel)
+_C2, _C3, _D2, _D3, _DD2, _DD3 = _series_coefficients(_NTERMS)
+
+
 @njit(cache=True)
 def phi_functions(x):
     """Return (phi2, phi3, phi2', phi3', phi2'', phi3'') at ``x = mu s^2 >= 0``."""
     if x < _SERIES_X:
+        # Taylor series in y = -x by Horner's scheme (16 terms: the first neglected term is
+        # below 1e-19 relative at x = 4, far less at the strains of a wing, x ~ 1e-3)
+        y = -x
         p2 = 0.0
         p3 = 0.0
+        for c in _C2:
+            p2 = p2 * y + c
+        for c in _C3:
+            p3 = p3 * y + c
         d2 = 0.0
         d3 = 0.0
+        for c in _D2:
+            d2 = d2 * y + c
+        for c in _D3:
+            d3 = d3 * y + c
         dd2 = 0.0
         dd3 = 0.0
-        # factorials 1/(2k+2)! and 1/(2k+3)!
-        f2 = 0.5  # 1/2!
-        f3 = 1.0 / 6.0  # 1/3!
-        xk = 1.0  # (-x)^k
-        for k in range(_NTERMS):
-            p2 += xk * f2
-            p3 += xk * f3
-            if k >= 1:
-                # d/dx (-x)^k = -k (-x)^(k-1)
-                t1 = -k * _powneg(x, k - 1)
-                d2 += t1 * f2
-                d3 += t1 * f3
-            if k >= 2:
-                t2 = k * (k - 1) * _powneg(x, k - 2)
-                dd2 += t2 * f2
-                dd3 += t2 * f3
-            xk *= -x
-            f2 /= (2 * k + 3) * (2 * k + 4)
-            f3 /= (2 * k + 4) * (2 * k + 5)
+        for c in _DD2:
+            dd2 = dd2 * y + c
+        for c in _DD3:
+            dd3 = dd3 * y + c
         return p2, p3, d2, d3, dd2, dd3
     t = math.sqrt(x)
     ct = math.cos(t)
@@ -72,15 +86,6 @@ def phi_functions(x):
     dd2 = (d1 - 4.0 * d2) / (2.0 * x)
     dd3 = (d2 - 5.0 * d3) / (2.0 * x)
     return p2, p3, d2, d3, dd2, dd3
-
-
-@njit(cache=True)
-def _powneg(x, k):
-    """(-x)^k for integer k >= 0."""
-    r = 1.0
-    for _ in range(k):
-        r *= -x
-    return r
 
 
 @njit(cache=True)

@@ -116,13 +116,36 @@ def _block_reference(v, block_start, vref):
 
 
 @njit(cache=True, fastmath={"reassoc", "contract"})  # not nnan/ninf: non-finite values must show
-def matvec_into(A, x, y):
-    """y = A x (a vectorized loop; np.dot would pull in a BLAS binding: compile time)."""
-    for i in range(A.shape[0]):
+def broyden_pass(A, u, w, pending, r, s, g, wn, want_w):
+    """One pass over ``A``: ``A += u w^T`` if ``pending``, then ``g = A r`` and, if ``want_w``,
+    ``wn = s^T A`` (of the updated ``A``). Three products of a Broyden iteration in one sweep."""
+    n = A.shape[0]
+    for j in range(n):
+        wn[j] = 0.0
+    for i in range(n):
         acc = 0.0
-        for j in range(A.shape[1]):
-            acc += A[i, j] * x[j]
-        y[i] = acc
+        ui = u[i]
+        si = s[i]
+        if pending and want_w:
+            for j in range(n):
+                aij = A[i, j] + ui * w[j]
+                A[i, j] = aij
+                acc += aij * r[j]
+                wn[j] += si * aij
+        elif pending:
+            for j in range(n):
+                aij = A[i, j] + ui * w[j]
+                A[i, j] = aij
+                acc += aij * r[j]
+        elif want_w:
+            for j in range(n):
+                aij = A[i, j]
+                acc += aij * r[j]
+                wn[j] += si * aij
+        else:
+            for j in range(n):
+                acc += A[i, j] * r[j]
+        g[i] = acc
 
 
 @njit(cache=True, inline="always")  # glue: inlined so its callees are optimized once, in march
@@ -145,13 +168,26 @@ def _newton(x1, v1, a1, t1, cx, cv, Sinv, atol, rtol, vref, max_iter, contractio
     err0 = 1e300
     s_old = np.empty(n)
     g = np.empty(n)
+    u = np.empty(n)
     w = np.empty(n)
+    wn = np.empty(n)
+    # the rank-one update of an iteration is applied in the next iteration's pass over Sinv
+    # (which also forms Sinv r and s^T Sinv), and flushed at the end: one pass per iteration.
+    # ``pending`` is set by run-time comparisons: a literal True/False passed on would compile
+    # another specialization of the pass
+    pending = n < 0
+    converged = False
+    improved = False
+    its = max_iter
     for it in range(max_iter):
         r = evaluate(x1, v1, a1, t1, 1.0, sa, S0, n - n, 0.0, 0.0, 0.0, e0, n < 0, e0)
-        matvec_into(Sinv, r, g)
-        if broyden and it > 0:
+        want_w = broyden and it > 0
+        broyden_pass(Sinv, u, w, pending, r, s_old, g, wn, want_w)
+        pending = n < 0
+        if want_w:
             # secant pair (s, y = r - r_old); the matrix that produced s gives Sinv r_old = -s,
-            # so Sinv y = g + s and the update u w^T has u = (s - Sinv y) / den = -g / den
+            # so Sinv y = g + s and the update u w^T has u = (s - Sinv y) / den = -g / den and
+            # w = s^T Sinv
             den = 0.0
             nh = 0.0
             ns_ = 0.0
@@ -161,19 +197,13 @@ def _newton(x1, v1, a1, t1, cx, cv, Sinv, atol, rtol, vref, max_iter, contractio
                 nh += hy_i * hy_i
                 ns_ += s_old[i] * s_old[i]
             if abs(den) > 1e-8 * math.sqrt(nh * ns_):
-                for j in range(n):
-                    w[j] = 0.0
-                for i in range(n):
-                    si = s_old[i]
-                    for j in range(n):
-                        w[j] += si * Sinv[i, j]
                 wr = 0.0
                 for j in range(n):
-                    wr += w[j] * r[j]
+                    wr += wn[j] * r[j]
+                    w[j] = wn[j]
                 for i in range(n):
-                    u_i = -g[i] / den
-                    for j in range(n):
-                        Sinv[i, j] += u_i * w[j]
+                    u[i] = -g[i] / den
+                pending = n >= 0
                 # (Sinv + u w^T) r = g + u (w . r)
                 f = 1.0 - wr / den
                 for i in range(n):
@@ -189,15 +219,25 @@ def _newton(x1, v1, a1, t1, cx, cv, Sinv, atol, rtol, vref, max_iter, contractio
             err += e_i * e_i
         err = math.sqrt(err / n)
         if not math.isfinite(err):
-            return False, it + 1, False
+            its = it + 1
+            break
         if err <= 1.0:
-            return True, it + 1, True
+            converged = True
+            improved = True
+            its = it + 1
+            break
         if it == 0:
             err0 = err
         if it > 1 and err > contraction * prev_err:
-            return False, it + 1, err < 0.1 * err0
+            improved = err < 0.1 * err0
+            its = it + 1
+            break
         prev_err = err
-    return False, max_iter, prev_err < 0.1 * err0
+    else:
+        improved = prev_err < 0.1 * err0
+    if pending:
+        broyden_pass(Sinv, u, w, pending, r, s_old, g, wn, n < 0)
+    return converged, its, improved
 
 
 @njit(cache=True, inline="always")  # glue: inlined so its callees are optimized once, in march
