@@ -108,8 +108,9 @@ def reference_comparison(sa, x0, v0, window, dt, n_samples=20):
     Error: the largest tip-deflection error over ``n_samples`` instants of the window against a
     fine solution, the Richardson extrapolation of generalized-alpha (second order) at dt/512 and
     dt/1024 with tight Newton tolerances (its own error, estimated as |z(dt/1024) - z(dt/512)| / 3,
-    is reported). BDF (rtol 1e-4) sets the accuracy; generalized-alpha's step is halved (down to
-    dt/1024, Newton tolerances matched to that accuracy: MATCHED) until its error is no larger,
+    is reported). BDF (rtol 1e-4) sets the accuracy; generalized-alpha's step is refined by factors
+    of ~sqrt(2) (down to dt/1024, Newton tolerances matched to that accuracy: MATCHED) until its
+    error is no larger,
     and that run is timed against BDF. (Loosening BDF instead does not pay: at rtol 1e-2 it ran for
     more than 15 min on the 0.2 s window.) The speed-up at the paper's step, a less accurate run,
     is reported beside it.
@@ -128,11 +129,19 @@ def reference_comparison(sa, x0, v0, window, dt, n_samples=20):
     _, xr, _ = integrate_reference_coupled(sa, x0, v0, window, rtol=1e-4, atol=1e-7, t_eval=ts)
     ref_wall = time.perf_counter() - t0
     e_ref = float(np.abs(np.array([tip_z(sa, xx) for xx in xr]) - zf).max())
+    # refine by factors of ~sqrt(2) (halving would overshoot the matched accuracy by up to 2x in
+    # time: the error is second order), keeping a whole number m of steps per sample interval
+    # so that the samples are stored states
+    interval = window / n_samples
+    m0 = int(round(interval / dt))
     h, run, e = dt, ga, e_ga
+    k = 0
+    m = m0
     while e > e_ref and h > dt / 1024:
-        h /= 2
-        run = simulate(sa, x0, v0, window, GeneralizedAlpha(h, 0.9), NewtonSettings(**MATCHED),
-                       output_every=max(1, int(round(dt / h)) // 8))
+        k += 1
+        m = max(m + 1, int(round(m0 * 2.0 ** (k / 2))))
+        h = interval / m
+        run = simulate(sa, x0, v0, window, GeneralizedAlpha(h, 0.9), NewtonSettings(**MATCHED), output_every=m)
         e = float(np.abs(_tip_history(sa, run, ts) - zf).max())
     return {"ref_window_s": window, "ref_wall_per_sim_s": ref_wall / window,
             "speedup_vs_reference": ref_wall / ga.wall_s, "ga_tip_error_m": e_ga, "ref_tip_error_m": e_ref,

@@ -21,6 +21,7 @@ from scipy.spatial.transform import Rotation
 from piezowing.beam.kinematics import (
     adjoint,
     forward,
+    forward_into,
     jacobian,
     jacobian_dot,
     jacobian_theta,
@@ -185,6 +186,34 @@ def test_forward_rates_vs_jacobians(beam):
     h2 = 1e-4
     cd2 = (Ht(h2) - 2 * Ht(0.0) + Ht(-h2)) / h2**2
     assert np.abs(Hdd - cd2).max() <= 1e-6 * max(1.0, np.abs(Hdd).max())  # see comment above
+
+
+def test_forward_into_recomputes_downstream_only(beam):
+    """The tangent's difference columns recompute the chain from the perturbed element on
+    (forward_into with e0): the result must equal a full forward sweep of the perturbed state,
+    and the arrays upstream of e0 must be left as they were."""
+    eps, lengths, joints, h_root, _ = beam
+    rng = np.random.default_rng(12)
+    v = rng.normal(size=eps.size)
+    a = rng.normal(size=eps.size)
+    ne = lengths.size
+    arrays = [np.zeros((3 * ne, 4, 3)) for _ in range(3)] + [np.zeros((ne, 2, 4, 4)), np.zeros((ne, 3, 4, 4))]
+    forward_into(0, eps, v, a, lengths, joints, h_root, *arrays)
+    for got, ref in zip(arrays, forward(eps, v, a, lengths, joints, h_root)):
+        np.testing.assert_array_equal(got, ref)  # the same kernel: bit-identical
+    for e0 in (ne - 1, 2, 0):  # tip inwards, as the tangent does it
+        ep, vp, ap = eps.copy(), v.copy(), a.copy()
+        j = 4 * e0 + 2
+        ep[j] += 1e-3
+        vp[j] += 0.1
+        ap[j] += 1.0
+        before = [x.copy() for x in arrays]
+        forward_into(e0, ep, vp, ap, lengths, joints, h_root, *arrays)
+        ref = forward(ep, vp, ap, lengths, joints, h_root)
+        for k, (got, r) in enumerate(zip(arrays, ref)):
+            np.testing.assert_array_equal(got, r)
+            up = 3 * e0 if k < 3 else e0  # nodes / elements upstream of element e0
+            np.testing.assert_array_equal(got[:up], before[k][:up])
 
 
 def test_mass_matrix_is_hessian_of_kinetic_energy(beam):

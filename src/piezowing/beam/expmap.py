@@ -257,16 +257,60 @@ N_BASIS = 19
 
 
 @njit(cache=True)
-def mm4z_into(A, B, out):
-    """out = A @ B for 4x4 matrices whose first column is zero (``a(eps)``, the strain directions
-    and all their products): the result's first column is zero too, 36 multiply-adds, not 64."""
+def mm_a_into(L, B, out):
+    """out = L @ B for 4x4 matrices, ``L`` with the sparsity of ``a(eps)`` (entries (0,1), (1,2),
+    (1,3), (2,1), (2,3), (3,1), (3,2): ``a`` itself and the strain directions) and ``B`` with a
+    zero first column (``a``, the directions and all their products): 21 multiply-adds, not 64."""
+    l01 = L[0, 1]
+    l12 = L[1, 2]
+    l13 = L[1, 3]
+    l21 = L[2, 1]
+    l23 = L[2, 3]
+    l31 = L[3, 1]
+    l32 = L[3, 2]
     for i in range(4):
-        a1 = A[i, 1]
-        a2 = A[i, 2]
-        a3 = A[i, 3]
         out[i, 0] = 0.0
-        for j in range(1, 4):
-            out[i, j] = a1 * B[1, j] + a2 * B[2, j] + a3 * B[3, j]
+    for j in range(1, 4):
+        b1 = B[1, j]
+        b2 = B[2, j]
+        b3 = B[3, j]
+        out[0, j] = l01 * b1
+        out[1, j] = l12 * b2 + l13 * b3
+        out[2, j] = l21 * b1 + l23 * b3
+        out[3, j] = l31 * b1 + l32 * b2
+
+
+@njit(cache=True)
+def node_rates_into(E, dEv, dEa, H0, Hd0, Hdd0, H, Hd, Hdd):
+    """A node's ``H = E H0``, ``Hd = dEv H0 + E Hd0``, ``Hdd = dEa H0 + 2 dEv Hd0 + E Hdd0``.
+
+    ``E`` has the first column (1, 0, 0, 0) and ``dEv``, ``dEa`` a zero one (every matrix of the
+    element basis has a zero first column), which the products use.
+    """
+    for j in range(3):
+        h1 = H0[1, j]
+        h2 = H0[2, j]
+        h3 = H0[3, j]
+        d1 = Hd0[1, j]
+        d2 = Hd0[2, j]
+        d3 = Hd0[3, j]
+        q1 = Hdd0[1, j]
+        q2 = Hdd0[2, j]
+        q3 = Hdd0[3, j]
+        for i in range(4):
+            e1 = E[i, 1]
+            e2 = E[i, 2]
+            e3 = E[i, 3]
+            v1 = dEv[i, 1]
+            v2 = dEv[i, 2]
+            v3 = dEv[i, 3]
+            H[i, j] = e1 * h1 + e2 * h2 + e3 * h3
+            Hd[i, j] = v1 * h1 + v2 * h2 + v3 * h3 + e1 * d1 + e2 * d2 + e3 * d3
+            Hdd[i, j] = (dEa[i, 1] * h1 + dEa[i, 2] * h2 + dEa[i, 3] * h3 + 2.0 * (v1 * d1 + v2 * d2 + v3 * d3)
+                         + e1 * q1 + e2 * q2 + e3 * q3)
+        H[0, j] += H0[0, j]
+        Hd[0, j] += Hd0[0, j]
+        Hdd[0, j] += Hdd0[0, j]
 
 
 @njit(cache=True)
@@ -299,30 +343,32 @@ def _fill_lin(v, d, const):
 def element_basis(eps, v, acc, P):
     """Fill ``P`` (N_BASIS, 4, 4) with the s-independent products used by :func:`element_eval`.
 
-    Every entry has a zero first column (so has ``a``), which :func:`mm4z_into` exploits.
+    Every entry has a zero first column (so has ``a``), which :func:`mm_a_into` exploits.
 
     0 a, 1 a^2, 2 a^3, 3 dv, 4 da, 5 dv a, 6 a dv, 7 dv a^2, 8 a dv a, 9 a^2 dv,
     10 dv dv, 11 dv dv a, 12 dv a dv, 13 a dv dv, 14 da a, 15 a da, 16 da a^2, 17 a da a, 18 a^2 da
     """
+    # every product has a factor with the sparsity of a (a, dv, da) on the left, using that
+    # powers of a commute and products associate: a^3 = a a^2, (a dv) a = a (dv a), ...
     _fill_lin(eps, P[0], 1.0)
-    mm4z_into(P[0], P[0], P[1])
-    mm4z_into(P[1], P[0], P[2])
+    mm_a_into(P[0], P[0], P[1])
+    mm_a_into(P[0], P[1], P[2])
     _fill_lin(v, P[3], 0.0)
     _fill_lin(acc, P[4], 0.0)
-    mm4z_into(P[3], P[0], P[5])
-    mm4z_into(P[0], P[3], P[6])
-    mm4z_into(P[3], P[1], P[7])
-    mm4z_into(P[6], P[0], P[8])
-    mm4z_into(P[1], P[3], P[9])
-    mm4z_into(P[3], P[3], P[10])
-    mm4z_into(P[10], P[0], P[11])
-    mm4z_into(P[3], P[6], P[12])
-    mm4z_into(P[0], P[10], P[13])
-    mm4z_into(P[4], P[0], P[14])
-    mm4z_into(P[0], P[4], P[15])
-    mm4z_into(P[4], P[1], P[16])
-    mm4z_into(P[15], P[0], P[17])
-    mm4z_into(P[1], P[4], P[18])
+    mm_a_into(P[3], P[0], P[5])
+    mm_a_into(P[0], P[3], P[6])
+    mm_a_into(P[3], P[1], P[7])
+    mm_a_into(P[0], P[5], P[8])
+    mm_a_into(P[0], P[6], P[9])
+    mm_a_into(P[3], P[3], P[10])
+    mm_a_into(P[3], P[5], P[11])
+    mm_a_into(P[3], P[6], P[12])
+    mm_a_into(P[0], P[10], P[13])
+    mm_a_into(P[4], P[0], P[14])
+    mm_a_into(P[0], P[4], P[15])
+    mm_a_into(P[4], P[1], P[16])
+    mm_a_into(P[0], P[14], P[17])
+    mm_a_into(P[0], P[15], P[18])
 
 
 @njit(cache=True)

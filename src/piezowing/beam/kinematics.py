@@ -28,6 +28,7 @@ from .expmap import (
     grad_inner_into,
     mm,
     mm43_into,
+    node_rates_into,
 )
 
 
@@ -91,10 +92,6 @@ def forward_into(e0, eps, v, a, lengths, joints, h_root, H, Hd, Hdd, Es, Apow):
     dEv = np.empty((4, 4))
     dEa = np.empty((4, 4))
     d2E = np.empty((4, 4))
-    t1 = np.empty((4, 3))
-    t2 = np.empty((4, 3))
-    t3 = np.empty((4, 3))
-    t4 = np.empty((4, 3))
     if e0 == 0:
         mm43_into(joints[0], h_root, H[0])
     for e in range(e0, ne):
@@ -124,21 +121,10 @@ def forward_into(e0, eps, v, a, lengths, joints, h_root, H, Hd, Hdd, Es, Apow):
                 for j in range(4):
                     Es[e, k, i, j] = E[i, j]
             n = n0 + k + 1
-            mm43_into(E, H0, H[n])
-            mm43_into(dEv, H0, t1)
-            mm43_into(E, Hd0, t2)
-            for i in range(4):
-                for j in range(3):
-                    Hd[n, i, j] = t1[i, j] + t2[i, j]
             for i in range(4):
                 for j in range(4):
                     dEa[i, j] += d2E[i, j]
-            mm43_into(dEa, H0, t1)
-            mm43_into(dEv, Hd0, t3)
-            mm43_into(E, Hdd0, t4)
-            for i in range(4):
-                for j in range(3):
-                    Hdd[n, i, j] = t1[i, j] + 2.0 * t3[i, j] + t4[i, j]
+            node_rates_into(E, dEv, dEa, H0, Hd0, Hdd0, H[n], Hd[n], Hdd[n])
 
 
 @njit(cache=True)
