@@ -110,7 +110,8 @@ def reference_comparison(sa, x0, v0, window, dt, n_samples=20):
     dt/1024 with tight Newton tolerances (its own error, estimated as |z(dt/1024) - z(dt/512)| / 3,
     is reported). BDF (rtol 1e-4) sets the accuracy; generalized-alpha's step is refined by factors
     of ~sqrt(2) (down to dt/1024, Newton tolerances matched to that accuracy: MATCHED) until its
-    error is no larger,
+    error is no larger (its motion only, as BDF: ``speedup_at_matched_accuracy``; with the energy
+    balance accumulated every step as in the other runs: ``..._with_energy_balance``),
     and that run is timed against BDF. (Loosening BDF instead does not pay: at rtol 1e-2 it ran for
     more than 15 min on the 0.2 s window.) The speed-up at the paper's step, a less accurate run,
     is reported beside it.
@@ -141,13 +142,19 @@ def reference_comparison(sa, x0, v0, window, dt, n_samples=20):
         k += 1
         m = max(m + 1, int(round(m0 * 2.0 ** (k / 2))))
         h = interval / m
-        run = simulate(sa, x0, v0, window, GeneralizedAlpha(h, 0.9), NewtonSettings(**MATCHED), output_every=m)
+        # the motion only, as BDF computes it (the energy accounting does not change the motion)
+        run = simulate(sa, x0, v0, window, GeneralizedAlpha(h, 0.9), NewtonSettings(**MATCHED), output_every=m,
+                       energy=False)
         e = float(np.abs(_tip_history(sa, run, ts) - zf).max())
+    # the same run with the energy balance accumulated every step (BDF computes none)
+    run_e = run if run is ga else simulate(sa, x0, v0, window, GeneralizedAlpha(h, 0.9), NewtonSettings(**MATCHED),
+                                           output_every=m)
     return {"ref_window_s": window, "ref_wall_per_sim_s": ref_wall / window,
             "speedup_vs_reference": ref_wall / ga.wall_s, "ga_tip_error_m": e_ga, "ref_tip_error_m": e_ref,
             "fine_solution_error_estimate_m": e_fine,
             "matched_dt_s": h, "matched_tip_error_m": e, "accuracy_matched": bool(e <= e_ref),
-            "speedup_at_matched_accuracy": ref_wall / run.wall_s}
+            "speedup_at_matched_accuracy": ref_wall / run.wall_s,
+            "speedup_at_matched_accuracy_with_energy_balance": ref_wall / run_e.wall_s}
 
 
 def main():
@@ -259,7 +266,8 @@ def main():
               f"{d.get('wall_per_sim_s', float('nan')):8.3f} {d['peak_rss_MB']:7.0f} {d.get('speedup_at_matched_accuracy', float('nan')):9.1f}")
         for k in ("speedup_vs_reference", "ga_tip_error_m", "ref_tip_error_m", "fine_solution_error_estimate_m",
                   "matched_dt_s",
-                  "matched_tip_error_m", "accuracy_matched", "speedup_at_matched_accuracy", "flutter_speed_m_s",
+                  "matched_tip_error_m", "accuracy_matched", "speedup_at_matched_accuracy",
+                  "speedup_at_matched_accuracy_with_energy_balance", "flutter_speed_m_s",
                   "parallel_over_serial",
                   "cold_parallel_over_serial", "cluster_start_s", "f1_hz"):
             if k in d:

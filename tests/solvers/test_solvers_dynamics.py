@@ -26,7 +26,7 @@ from piezowing.beam.section import sectional_mass_matrix
 from piezowing.model import ModelBuilder
 from piezowing.signals import Constant, Sine
 from piezowing.solvers.dynamic import simulate
-from piezowing.solvers.genalpha import GeneralizedAlpha, NewtonSettings
+from piezowing.solvers.genalpha import GeneralizedAlpha, NewtonSettings, StepControl
 from piezowing.solvers.modal import solve_modal
 from piezowing.solvers.reference import integrate_reference
 from piezowing.solvers.static import solve_static
@@ -210,3 +210,18 @@ def test_base_excitation_matches_modal_frf(ratio, amp_tol, phase_tol):
           f"phase ref {np.angle(h_ref):.4f} rad, err {ph_err:.2e} rad")
     assert abs(amp_err) < amp_tol, "steady-state amplitude matches the modal FRF (16-element error ~1e-3)"
     assert abs(ph_err) < phase_tol, "steady-state phase matches the modal FRF"
+
+
+def test_energy_accounting_off_leaves_the_motion_unchanged(released_beam):
+    """simulate(energy=False) skips the energy terms only: the motion is bit-identical (the
+    energy accounting does not feed back into the step) and the energy columns are NaN."""
+    sa, x0, T1 = released_beam
+    args = (sa, x0, np.zeros_like(x0), 5 * T1, GeneralizedAlpha(T1 / 100, 0.9), NewtonSettings())
+    on = simulate(*args)
+    off = simulate(*args, energy=False)
+    assert on.complete and off.complete
+    np.testing.assert_array_equal(off.x, on.x)
+    np.testing.assert_array_equal(off.v, on.v)
+    assert np.all(np.isnan(off.energy)) and np.all(np.isfinite(on.energy))
+    with pytest.raises(ValueError, match="fixed steps only"):
+        simulate(*args, energy=False, step_control=StepControl())

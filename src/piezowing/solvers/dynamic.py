@@ -80,13 +80,19 @@ def _initial_state(sa: SystemArrays, x0, v0, t0_s: float):
 def simulate(sa: SystemArrays, x0: np.ndarray, v0: np.ndarray, t_end_s: float,
              integrator: GeneralizedAlpha, newton: NewtonSettings = NewtonSettings(),
              output_every: int = 1, t0_s: float = 0.0, progress=None, chunk_steps: int = 2000,
-             step_control: StepControl | None = None) -> DynamicResult:
+             step_control: StepControl | None = None, energy: bool = True) -> DynamicResult:
     """Integrate from (x0, v0) at t0 to t_end. ``progress(t, steps_per_s, done, total)`` is called per chunk.
+
+    ``energy=False`` (fixed step only) skips the energy accounting: ``energy`` is then all NaN,
+    and each step saves the evaluation of the energy terms (about 13 us of ~35 us per step at small
+    steps on the seed wing); for runs that need the motion only.
 
     With ``step_control`` the step is error-controlled (``integrator.dt_s`` is the first step) and
     every accepted step is stored; otherwise the step is fixed and every ``output_every``-th is stored.
     """
     if step_control is not None:
+        if not energy:
+            raise ValueError("energy=False is available for fixed steps only")
         return _simulate_adaptive(sa, x0, v0, t_end_s, integrator, newton, step_control, t0_s, progress)
     ns, npo, nrl, n = sizes(sa)
     if not t_end_s > t0_s:
@@ -109,7 +115,7 @@ def simulate(sa: SystemArrays, x0: np.ndarray, v0: np.ndarray, t_end_s: float,
         out_v = np.zeros((n_out, n))
         out_a = np.zeros((n_out, n))
         out_e = np.zeros((n_out, 7))
-        T, U, Eel, pe, pd, pl, ps = powers(x, v, a, t0_s, sa)
+        T, U, Eel, pe, pd, pl, ps = powers(x, v, a, t0_s, sa) if energy else (0.0,) * 7
         out_t[0] = t0_s
         out_x[0], out_v[0], out_a[0] = x, v, a
         out_e[0, :3] = (T, U, Eel)
@@ -145,7 +151,7 @@ def simulate(sa: SystemArrays, x0: np.ndarray, v0: np.ndarray, t_end_s: float,
                     x, v, a, at, t, h, m, output_every, am, af, beta, gamma, newton.rtol, newton.max_iter,
                     newton.contraction, newton.refresh_after, atol, xs, S, Sinv, Di, BDi, W, p_prev, sa,
                     out_t, out_x, out_v, out_a, out_e, i_out, blocks, PREDICTORS[newton.predictor], a_hist,
-                    newton.broyden)
+                    newton.broyden, bool(energy))
                 done += k
                 n_ref += nr
                 n_it += ni
@@ -163,6 +169,8 @@ def simulate(sa: SystemArrays, x0: np.ndarray, v0: np.ndarray, t_end_s: float,
             if filled.size:
                 i_out = max(i_out, int(filled[-1]) + 2)
     wall = time.perf_counter() - wall0
+    if not energy:
+        out_e[:] = np.nan
     msg = STATUS_TEXT[status]
     if status in (1, 2):
         msg = f"{msg} at t = {t:.6g} s (step {done + 1} of {n_steps}); results up to t = {out_t[i_out - 1]:.6g} s kept"

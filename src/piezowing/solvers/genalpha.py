@@ -241,12 +241,16 @@ def _newton(x1, v1, a1, t1, cx, cv, Sinv, atol, rtol, vref, max_iter, contractio
 
 
 @njit(cache=True, inline="always")  # glue: inlined so its callees are optimized once, in march
-def _record(x, v, a, t, h, W, p_prev, sa, out_t, out_x, out_v, out_a, out_e, i_out, store):
-    """Accumulate the energy terms over the step (trapezoidal) and store the state if asked."""
+def _record(x, v, a, t, h, W, p_prev, sa, out_t, out_x, out_v, out_a, out_e, i_out, store, energy):
+    """Accumulate the energy terms over the step (trapezoidal) and store the state if asked.
+
+    Without ``energy`` the energy terms are not evaluated (zeros are stored).
+    """
     n = x.shape[0]
-    pw = np.empty(7)
-    # energies-only mode of evaluate (j1 < 0), mode arguments as runtime values
-    evaluate(x, v, a, t, 1.0, sa, np.empty((0, 0)), -1 - (n - n), 0.0, 0.0, 0.0, np.empty(0), n < 0, pw)
+    pw = np.zeros(7)
+    if energy:
+        # energies-only mode of evaluate (j1 < 0), mode arguments as runtime values
+        evaluate(x, v, a, t, 1.0, sa, np.empty((0, 0)), -1 - (n - n), 0.0, 0.0, 0.0, np.empty(0), n < 0, pw)
     T, U, Eel, pe, pd, pl, ps = pw[0], pw[1], pw[2], pw[3], pw[4], pw[5], pw[6]
     W[0] += 0.5 * h * (p_prev[0] + pe)
     W[1] += 0.5 * h * (p_prev[1] + pd)
@@ -415,10 +419,11 @@ def block_inverse(S, ns, Di, BDi, Sinv, full):
 @njit(cache=True)
 def march(x, v, a, at, t, h, n_steps, out_every, am, af, beta, gamma, rtol, max_iter, contraction,
           refresh_after, atol, xscale, S, Sinv, Di, BDi, W, p_prev, sa, out_t, out_x, out_v, out_a, out_e,
-          i_out, block_start, predictor, a_hist, broyden):
+          i_out, block_start, predictor, a_hist, broyden, energy):
     """Advance ``n_steps`` steps in place. Returns (status, steps_done, t, i_out, n_refresh, n_iter).
 
-    status: 0 ok, 1 Newton failed, 2 non-finite state.
+    status: 0 ok, 1 Newton failed, 2 non-finite state. Without ``energy`` the energy terms are not
+    evaluated (zeros stored; a run that only needs the motion saves ~a third of a residual per step).
     ``W`` accumulates (W_ext, W_damp, W_load, W_source) by the trapezoidal rule; ``p_prev``
     holds the powers at the start of the step. ``S`` holds the current tangent and ``Sinv`` its
     inverse (``Di``, ``BDi``: the blocks :func:`block_inverse` keeps); a routine refresh and the
@@ -501,7 +506,7 @@ def march(x, v, a, at, t, h, n_steps, out_every, am, af, beta, gamma, rtol, max_
         if not finite:
             return 2, step + 1, t, i_out, n_refresh, n_iter_total
         i_out = _record(x, v, a, t, h, W, p_prev, sa, out_t, out_x, out_v, out_a, out_e, i_out,
-                        (step + 1) % out_every == 0)
+                        (step + 1) % out_every == 0, energy)
     return 0, n_steps, t, i_out, n_refresh, n_iter_total
 
 
@@ -601,6 +606,7 @@ def march_adaptive(x, v, a, at, t, h, t_stop, am, af, beta, gamma, rtol, max_ite
         for i in range(n):
             if not math.isfinite(x[i]) or not math.isfinite(v[i]):
                 return 2, steps, t, i_out, h, n_rej, n_iter_total
-        i_out = _record(x, v, a, t, h, W, p_prev, sa, out_t, out_x, out_v, out_a, out_e, i_out, True)
+        # e_rtol > 0 (validated): a run-time True, a literal would compile another specialization
+        i_out = _record(x, v, a, t, h, W, p_prev, sa, out_t, out_x, out_v, out_a, out_e, i_out, True, e_rtol > 0.0)
         h = max(dt_min, min(dt_max, h * fac))
     return 0, steps, t, i_out, h, n_rej, n_iter_total
