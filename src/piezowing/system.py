@@ -127,7 +127,7 @@ def signal(k, t, kind, par, tab_t, tab_v):
     return (1.0 - w) * tab_v[j - 1] + w * tab_v[j]
 
 
-@njit(cache=True)
+@njit(cache=True, no_cpython_wrapper=True, no_cfunc_wrapper=True)
 def _segment(tab_t, i0, i1, t):
     """Index j with tab_t[j-1] <= t < tab_t[j] for tab_t[i0] < t < tab_t[i1-1] (bisection).
 
@@ -145,7 +145,7 @@ def _segment(tab_t, i0, i1, t):
     return hi
 
 
-@njit(cache=True)
+@njit(cache=True, no_cpython_wrapper=True, no_cfunc_wrapper=True)
 def signal_rate(k, t, kind, par, tab_t, tab_v):
     """Time derivative of signal ``k`` at ``t`` (the slope of the table segment for tables)."""
     if k < 0:
@@ -164,7 +164,7 @@ def signal_rate(k, t, kind, par, tab_t, tab_v):
     return (tab_v[j] - tab_v[j - 1]) / (tab_t[j] - tab_t[j - 1])
 
 
-@njit(cache=True)
+@njit(cache=True, no_cpython_wrapper=True, no_cfunc_wrapper=True)
 def _add_moment(Fn, Hn, m0, m1, m2, scale):
     """Map a moment (in B) at a node onto the conjugate of its frame rows: 1/2 m x w_i."""
     m0 *= 0.5 * scale
@@ -179,7 +179,7 @@ def _add_moment(Fn, Hn, m0, m1, m2, scale):
         Fn[1 + i, 2] += m0 * w1 - m1 * w0
 
 
-@njit(cache=True)
+@njit(cache=True, no_cpython_wrapper=True, no_cfunc_wrapper=True)
 def _global(Hn, c0, c1, c2, follower):
     """Vector (c0, c1, c2) in B; for a follower load its components are in the local frame."""
     if follower == 0:
@@ -194,7 +194,7 @@ _WCONS = np.array([[2.0, 1.0, 0.0], [1.0, 4.0, 1.0], [0.0, 1.0, 2.0]]) / 12.0
 _WLUMP = np.array([0.25, 0.5, 0.25])
 
 
-@njit(cache=True)
+@njit(cache=True, no_cpython_wrapper=True, no_cfunc_wrapper=True)
 def external_forces(t, lf, H, sa):
     """Nodal generalized external forces (3 ne, 4, 3): gravity/base inertia, point, distributed."""
     ne = sa.lengths.shape[0]
@@ -447,7 +447,7 @@ def _residual_body(x, v, a, t, lf, sa, pw, powers_only, e0, H, Hd, Hdd, Es, Ap):
     return r
 
 
-@njit(cache=True)
+@njit(cache=True, no_cpython_wrapper=True, no_cfunc_wrapper=True)
 def _powers_into(x, v, a, Hd, Fe, sa, pw):
     """Energies and powers for the energy balance (FORMULATION.md sec. 4) into ``pw``.
 

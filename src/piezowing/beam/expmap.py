@@ -131,7 +131,7 @@ def mm(a, b):
     return out
 
 
-@njit(cache=True)
+@njit(cache=True, no_cpython_wrapper=True, no_cfunc_wrapper=True)
 def _coeffs(eps, s):
     mu = eps[1] * eps[1] + eps[2] * eps[2] + eps[3] * eps[3]
     x = mu * s * s
@@ -256,7 +256,7 @@ def expm_strain_grad_inner(eps, s, Y):
 N_BASIS = 19
 
 
-@njit(cache=True)
+@njit(cache=True, no_cpython_wrapper=True, no_cfunc_wrapper=True)
 def mm_a_into(L, B, out):
     """out = L @ B for 4x4 matrices, ``L`` with the sparsity of ``a(eps)`` (entries (0,1), (1,2),
     (1,3), (2,1), (2,3), (3,1), (3,2): ``a`` itself and the strain directions) and ``B`` with a
@@ -280,7 +280,7 @@ def mm_a_into(L, B, out):
         out[3, j] = l31 * b1 + l32 * b2
 
 
-@njit(cache=True)
+@njit(cache=True, no_cpython_wrapper=True, no_cfunc_wrapper=True)
 def node_rates_into(E, dEv, dEa, H0, Hd0, Hdd0, H, Hd, Hdd):
     """A node's ``H = E H0``, ``Hd = dEv H0 + E Hd0``, ``Hdd = dEa H0 + 2 dEv Hd0 + E Hdd0``.
 
@@ -313,7 +313,7 @@ def node_rates_into(E, dEv, dEa, H0, Hd0, Hdd0, H, Hd, Hdd):
         Hdd[0, j] += Hdd0[0, j]
 
 
-@njit(cache=True)
+@njit(cache=True, no_cpython_wrapper=True, no_cfunc_wrapper=True)
 def mm43_into(A, B, out):
     """out = A @ B for A 4x4 and B 4x3."""
     for i in range(4):
@@ -325,7 +325,7 @@ def mm43_into(A, B, out):
             out[i, j] = a0 * B[0, j] + a1 * B[1, j] + a2 * B[2, j] + a3 * B[3, j]
 
 
-@njit(cache=True)
+@njit(cache=True, no_cpython_wrapper=True, no_cfunc_wrapper=True)
 def _fill_lin(v, d, const):
     for i in range(4):
         for j in range(4):
@@ -410,7 +410,7 @@ _ZR = (0, 2, 3, 1, 3, 1, 2)
 _ZC = (1, 3, 2, 3, 1, 2, 1)
 
 
-@njit(cache=True)
+@njit(cache=True, no_cpython_wrapper=True, no_cfunc_wrapper=True)
 def _z_entry(Y, A, A2, M, s, c2, c3, r, c):
     """Entry (r, c) of Z = s Y + c2 (Y a^T + a^T Y) + c3 (Y a2^T + a^T Y a^T + a2^T Y), M = a^T Y."""
     ya = 0.0

@@ -281,7 +281,7 @@ def element_weights(length):
     return W, w
 
 
-@njit(cache=True)
+@njit(cache=True, no_cpython_wrapper=True, no_cfunc_wrapper=True)
 def inertial_forces(Hdd, lengths, mass_sec):
     """Nodal generalized inertial forces ``M hddot`` as (3 ne, 4, 3)."""
     ne = lengths.shape[0]

@@ -115,7 +115,7 @@ def _block_reference(v, block_start, vref):
             vref[i] = mx
 
 
-@njit(cache=True, fastmath={"reassoc", "contract"})  # not nnan/ninf: non-finite values must show
+@njit(cache=True, no_cpython_wrapper=True, no_cfunc_wrapper=True, fastmath={"reassoc", "contract"})  # not nnan/ninf: non-finite values must show
 def broyden_pass(A, u, w, pending, r, s, g, wn, want_w):
     """One pass over ``A``: ``A += u w^T`` if ``pending``, then ``g = A r`` and, if ``want_w``,
     ``wn = s^T A`` (of the updated ``A``). Three products of a Broyden iteration in one sweep."""
@@ -326,7 +326,7 @@ def inverse_into(A, out, work):
     return True
 
 
-@njit(cache=True, fastmath={"reassoc", "contract"})  # not nnan/ninf: non-finite values must show
+@njit(cache=True, no_cpython_wrapper=True, no_cfunc_wrapper=True, fastmath={"reassoc", "contract"})  # not nnan/ninf: non-finite values must show
 def gemm_into(A, B, C, alpha, beta):
     """C = beta C + alpha A B (loops, row by row; zero entries of A are skipped).
 
