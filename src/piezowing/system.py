@@ -19,7 +19,9 @@ Residual rows (FORMULATION.md sec. 4, seed Eqs. 13-14):
 * rl:       ``L didt + R i - v_port``
 
 The residual costs O(ne): nodal motion comes from forward directional derivatives and the
-generalized forces from an adjoint sweep (see :mod:`piezowing.beam.kinematics`).
+generalized forces from an adjoint sweep (see :mod:`piezowing.beam.kinematics`). One compiled
+kernel, :func:`evaluate`, gives the residual, the tangent's difference columns and the energy
+terms; :func:`residual`, :func:`tangent_fd_into` and :func:`powers` are its Python entries.
 """
 
 from __future__ import annotations
@@ -367,7 +369,7 @@ def aero_strips(t, H, Hd, Hdd, lam, lamd, sa, F, r_in):
 def _residual_body(x, v, a, t, lf, sa, pw, powers_only, e0, H, Hd, Hdd, Es, Ap):
     """Residual r(X, V, A, t); with ``pw`` of length 7 also the powers (see :func:`_powers_into`).
 
-    ``powers_only`` skips the generalized forces (the residual returned is then zero). The
+    ``powers_only`` skips the generalized forces (only the inflow rows are filled). The
     kinematics go into ``H, Hd, Hdd, Es, Ap``, recomputed from element ``e0`` on (the ones
     upstream are kept from the previous call: see :func:`~piezowing.beam.kinematics.forward_into`).
     """
@@ -526,7 +528,8 @@ def evaluate(x, v, a, t, lf, sa, S, j1, cx, cv, ca, xscale, skip_ext, pw):
       ``skip_ext`` skips the extension columns, which ``EA`` dominates (the time integrator
       refreshes only the twist and bending columns, which follow the configuration).
     * ``pw`` of length 7: the energies and powers at (X, V, A) into it (:func:`_powers_into`);
-      ``j1 < 0`` then skips the residual (zeros are returned).
+      ``j1 < 0`` then skips the generalized forces (only the inflow rows of the returned
+      residual are filled, the others are zero).
 
     One kernel for the three: every compiled kernel that calls the kinematics re-optimizes all
     of their code when it is first compiled, so a tangent and an energy kernel of their own
