@@ -602,6 +602,27 @@ def evaluate(x, v, a, t, lf, sa, S, j1, cx, cv, ca, xscale, skip_ext, pw):
     return r0
 
 
+@njit(cache=True, inline="always")
+def evaluate_residual(x, v, a, t, lf, sa, S0, e0):
+    """:func:`evaluate` in its residual-only mode, for compiled callers.
+
+    ``S0`` (0 x 0) and ``e0`` (length 0) are placeholder arrays the caller allocates once. The
+    mode arguments are formed at run time here: literal constants passed from compiled code
+    would compile another specialization of :func:`evaluate` (first-run compile time;
+    ``tests/test_compile_specializations.py``). Inlined: no kernel of its own.
+    """
+    n = x.shape[0]
+    return evaluate(x, v, a, t, lf, sa, S0, n - n, 0.0, 0.0, 0.0, e0, n < 0, e0)
+
+
+@njit(cache=True, inline="always")
+def evaluate_energies(x, v, a, t, sa, S0, e0, pw):
+    """:func:`evaluate` in its energies-only mode (see :func:`evaluate_residual`): ``pw`` gets
+    (kinetic, strain, electric_stored, p_ext, p_damp, p_load, p_source) at (X, V, A)."""
+    n = x.shape[0]
+    evaluate(x, v, a, t, 1.0, sa, S0, -1 - (n - n), 0.0, 0.0, 0.0, e0, n < 0, pw)
+
+
 def residual(x, v, a, t, lf, sa):
     """Full residual r(X, V, A, t) with external loads (and prescribed voltages) scaled by ``lf``.
 
@@ -652,12 +673,8 @@ def tangent_central(x, v, a, t, lf, which, xscale, sa):
     """Central-difference derivative of the residual w.r.t. X (0), V (1) or A (2)."""
     n = x.shape[0]
     S = np.zeros((n, n))
-    # residual-only mode of evaluate, its mode arguments as runtime values (literal constants
-    # would compile another specialization)
     S0 = np.empty((0, 0))
     e0 = np.empty(0)
-    jz = n - n
-    bf = n < 0
     for j in range(n):
         h = 1.0e-6 * max(abs(x[j]), xscale[j])
         xp = x.copy()
@@ -675,8 +692,8 @@ def tangent_central(x, v, a, t, lf, which, xscale, sa):
         else:
             ap[j] += h
             am[j] -= h
-        rp = evaluate(xp, vp, ap, t, lf, sa, S0, jz, 0.0, 0.0, 0.0, e0, bf, e0)
-        rm = evaluate(xm, vm, am, t, lf, sa, S0, jz, 0.0, 0.0, 0.0, e0, bf, e0)
+        rp = evaluate_residual(xp, vp, ap, t, lf, sa, S0, e0)
+        rm = evaluate_residual(xm, vm, am, t, lf, sa, S0, e0)
         for i in range(n):
             S[i, j] = (rp[i] - rm[i]) / (2.0 * h)
     return S

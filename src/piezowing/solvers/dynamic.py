@@ -11,7 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..system import PORT_PRESCRIBED, SystemArrays, evaluate, powers, signal, sizes, tangent_fd_into
+from ..system import PORT_PRESCRIBED, SystemArrays, mass_columns, powers, residual, signal, sizes, tangent_fd_into
 from .common import SolverError, block_scales, rate_atol, single_thread_blas
 from .genalpha import PREDICTORS, GeneralizedAlpha, NewtonSettings, StepControl, block_inverse, march, march_adaptive
 
@@ -41,11 +41,9 @@ class DynamicResult:
 def consistent_acceleration(sa: SystemArrays, x0, v0, t0=0.0) -> np.ndarray:
     """Solve r(x0, v0, a0) = 0 for a0 (rows without inertia, e.g. prescribed ports, give a0 = 0)."""
     ns, npo, nrl, n = sizes(sa)
-    x0 = np.asarray(x0, float)
-    v0 = np.asarray(v0, float)
-    Ma = np.zeros((n, n))
-    # the mass columns dr/dA (exact: r is linear in A) and the residual at a = 0, in one call
-    r0 = evaluate(x0, v0, np.zeros(n), float(t0), 1.0, sa, Ma, n, 0.0, 0.0, 1.0, np.ones(n), False, np.empty(0))
+    a0 = np.zeros(n)
+    r0 = residual(x0, v0, a0, t0, 1.0, sa)
+    Ma = mass_columns(np.asarray(x0, float), np.asarray(v0, float), t0, sa)
     for i in range(n):
         if not np.any(Ma[i] != 0.0):
             Ma[i, i] = 1.0

@@ -26,7 +26,7 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
-from ..system import evaluate
+from ..system import evaluate, evaluate_energies, evaluate_residual
 
 
 @dataclass(frozen=True)
@@ -160,9 +160,7 @@ def _newton(x1, v1, a1, t1, cx, cv, Sinv, atol, rtol, vref, max_iter, contractio
     drifts with the configuration between refreshes; the update is kept for later steps.
     """
     n = x1.shape[0]
-    # residual-only mode of evaluate; its mode arguments are runtime values (literal constants
-    # would compile another specialization of it)
-    S0 = np.empty((0, 0))
+    S0 = np.empty((0, 0))  # placeholders of evaluate_residual
     e0 = np.empty(0)
     prev_err = 1e300
     err0 = 1e300
@@ -180,7 +178,7 @@ def _newton(x1, v1, a1, t1, cx, cv, Sinv, atol, rtol, vref, max_iter, contractio
     improved = False
     its = max_iter
     for it in range(max_iter):
-        r = evaluate(x1, v1, a1, t1, 1.0, sa, S0, n - n, 0.0, 0.0, 0.0, e0, n < 0, e0)
+        r = evaluate_residual(x1, v1, a1, t1, 1.0, sa, S0, e0)
         want_w = broyden and it > 0
         broyden_pass(Sinv, u, w, pending, r, s_old, g, wn, want_w)
         pending = n < 0
@@ -246,11 +244,9 @@ def _record(x, v, a, t, h, W, p_prev, sa, out_t, out_x, out_v, out_a, out_e, i_o
 
     Without ``energy`` the energy terms are not evaluated (zeros are stored).
     """
-    n = x.shape[0]
     pw = np.zeros(7)
     if energy:
-        # energies-only mode of evaluate (j1 < 0), mode arguments as runtime values
-        evaluate(x, v, a, t, 1.0, sa, np.empty((0, 0)), -1 - (n - n), 0.0, 0.0, 0.0, np.empty(0), n < 0, pw)
+        evaluate_energies(x, v, a, t, sa, np.empty((0, 0)), np.empty(0), pw)
     T, U, Eel, pe, pd, pl, ps = pw[0], pw[1], pw[2], pw[3], pw[4], pw[5], pw[6]
     W[0] += 0.5 * h * (p_prev[0] + pe)
     W[1] += 0.5 * h * (p_prev[1] + pd)
