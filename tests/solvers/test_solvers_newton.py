@@ -99,3 +99,30 @@ def test_inverse_into_pivots_and_reports_singular_matrices():
     B = A.copy()
     B[2, 3] = np.nan
     assert not inverse_into(B, out, work)
+
+
+def test_broyden_pass_equals_the_three_products():
+    """The fused sweep of a Broyden iteration (update, A r, s^T A) against NumPy's products, for
+    every combination of its two flags."""
+    from numba import njit
+
+    from piezowing.solvers.genalpha import broyden_pass
+
+    @njit
+    def call(A, u, w, pending, r, s, g, wn, want_w):  # broyden_pass has no Python entry
+        broyden_pass(A, u, w, pending, r, s, g, wn, want_w)
+
+    rng = np.random.default_rng(4)
+    n = 37
+    A0, u, w, r, s = rng.standard_normal((n, n)), *rng.standard_normal((4, n))
+    for pending in (False, True):
+        for want_w in (False, True):
+            A = A0.copy()
+            g, wn = np.empty(n), np.full(n, np.nan)
+            call(A, u, w, pending, r, s, g, wn, want_w)
+            ref = A0 + np.outer(u, w) if pending else A0
+            # the same products in another summation order (fastmath reassoc): round-off only
+            np.testing.assert_allclose(A, ref, rtol=0, atol=1e-14 * np.abs(ref).max())
+            np.testing.assert_allclose(g, ref @ r, rtol=0, atol=1e-12 * np.abs(ref).sum(axis=1).max())
+            if want_w:
+                np.testing.assert_allclose(wn, s @ ref, rtol=0, atol=1e-12 * np.abs(ref).sum(axis=0).max())
