@@ -1,9 +1,11 @@
-"""Newton iteration of the time integrator: Broyden updates of the stored inverse tangent.
+"""Newton iteration of the time integrator: the mass-updated tangent of fixed steps, the
+Broyden updates of error-controlled steps, and the linear algebra they use.
 
 A violent torsional motion of the seed wing above its flutter speed (twist rate kicked to
 5 1/(m s), twist strain reaching 0.09 1/m, i.e. tens of degrees at the tip within 0.5 s) makes
-the tangent drift within a few steps. The Broyden updates must not change the solution beyond
-the Newton tolerance and must save tangent refreshes.
+the tangent drift within a few steps. Moving the tangent's mass block to each step's
+configuration must not change the solution beyond the Newton tolerance and must save tangent
+refreshes and iterations.
 """
 
 import numpy as np
@@ -12,42 +14,69 @@ import pytest
 import piezowing as pw
 from piezowing.build import build_model
 from piezowing.solvers.dynamic import simulate
-from piezowing.solvers.genalpha import GeneralizedAlpha, NewtonSettings
+from piezowing.solvers.genalpha import GeneralizedAlpha, NewtonSettings, StepControl
 from piezowing.solvers.static import solve_static
 
 
 @pytest.fixture(scope="module")
-def runs():
+def kicked():
     sa = build_model(pw.load_case("seed_wing_lco_harvesting")).arrays
     st = solve_static(sa)
     x0, v0 = st.x.copy(), st.v.copy()
     v0[1:40:4] = 5.0  # twist rates of the ten elements (1/(m s))
+    return sa, x0, v0
+
+
+@pytest.fixture(scope="module")
+def runs(kicked):
+    sa, x0, v0 = kicked
     out = {}
-    for b in (False, True):
-        out[b] = simulate(sa, x0, v0, 0.5, GeneralizedAlpha(1e-3, 0.9), NewtonSettings(rtol=1e-6, broyden=b),
-                          output_every=10)
+    # mass_update_after = max_iter: never (plain modified Newton on the stored tangent)
+    for key, after in (("plain", 20), ("mass", 2)):
+        out[key] = simulate(sa, x0, v0, 0.5, GeneralizedAlpha(1e-3, 0.9),
+                            NewtonSettings(rtol=1e-6, mass_update_after=after), output_every=10)
     return out
 
 
-def test_broyden_keeps_the_solution(runs):
-    plain, broy = runs[False], runs[True]
-    assert plain.complete and broy.complete
+def test_mass_update_keeps_the_solution(runs):
+    plain, upd = runs["plain"], runs["mass"]
+    assert plain.complete and upd.complete
     assert np.abs(plain.x[:, 1:40:4]).max() > 0.05  # the motion is large (twist strain, 1/m)
     # both converge every step to rtol = 1e-6 on the rates; the different iteration paths leave
-    # differences of that order, which this violent motion grows over 500 steps to 1.6e-5 of the
+    # differences of that order, which this violent motion grows over 500 steps to 1.7e-5 of the
     # strain range (measured); 1e-4 bounds it with margin
     scale = np.abs(plain.x[:, :40]).max()
-    assert np.abs(broy.x[:, :40] - plain.x[:, :40]).max() < 1e-4 * scale
+    assert np.abs(upd.x[:, :40] - plain.x[:, :40]).max() < 1e-4 * scale
     v_scale = np.abs(plain.v[:, 40:50]).max()  # port voltages
-    assert np.abs(broy.v[:, 40:50] - plain.v[:, 40:50]).max() < 1e-4 * v_scale
+    assert np.abs(upd.v[:, 40:50] - plain.v[:, 40:50]).max() < 1e-4 * v_scale
 
 
-def test_broyden_saves_tangent_refreshes(runs):
-    plain, broy = runs[False], runs[True]
-    # measured 0.318 -> 0.220 refreshes per step (-31 %); a refresh costs ~40 residuals, an
-    # iteration one, so the iterations must not grow either
-    assert broy.tangent_refreshes < 0.8 * plain.tangent_refreshes, (broy.tangent_refreshes, plain.tangent_refreshes)
-    assert broy.newton_iterations <= plain.newton_iterations
+def test_mass_update_saves_tangent_refreshes(runs):
+    plain, upd = runs["plain"], runs["mass"]
+    # measured 180 -> 15 refreshes and 3014 -> 2746 iterations in 500 steps; a refresh costs ~30
+    # residuals and the mass update none, so both must fall
+    assert upd.tangent_refreshes < 0.3 * plain.tangent_refreshes, (upd.tangent_refreshes, plain.tangent_refreshes)
+    assert upd.newton_iterations < plain.newton_iterations
+
+
+def test_broyden_keeps_the_error_controlled_solution(kicked):
+    sa, x0, v0 = kicked
+    sc = StepControl(rtol=1e-4)
+    r = {b: simulate(sa, x0, v0, 0.1, GeneralizedAlpha(1e-3, 0.9), NewtonSettings(rtol=1e-6, broyden=b),
+                     step_control=sc) for b in (False, True)}
+    assert r[False].complete and r[True].complete
+    # different iteration paths and so step sequences: compare at the end, relative to the
+    # strain range; the step's own error control (rtol 1e-4) bounds the difference
+    scale = np.abs(r[False].x[:, :40]).max()
+    assert abs(r[True].t[-1] - r[False].t[-1]) < 1e-12
+    assert np.abs(r[True].x[-1, :40] - r[False].x[-1, :40]).max() < 1e-3 * scale
+
+
+def test_newton_settings_reject_negative_counts():
+    with pytest.raises(ValueError, match="mass_update_after"):
+        NewtonSettings(mass_update_after=-1)
+    with pytest.raises(ValueError, match="refresh_after"):
+        NewtonSettings(refresh_after=-2)
 
 
 def test_block_inverse_full_and_strain_column_refresh():

@@ -13,7 +13,7 @@ import numpy as np
 
 from ..system import PORT_PRESCRIBED, SystemArrays, mass_columns, powers, residual, signal, sizes, tangent_fd_into
 from .common import SolverError, block_scales, rate_atol, single_thread_blas
-from .genalpha import PREDICTORS, GeneralizedAlpha, NewtonSettings, StepControl, block_inverse, march, march_adaptive
+from .genalpha import PREDICTORS, GeneralizedAlpha, NewtonSettings, StepControl, march, march_adaptive
 
 STATUS_TEXT = {0: "complete", 1: "Newton iteration failed to converge", 2: "state became non-finite",
                3: "interrupted by user"}
@@ -121,9 +121,12 @@ def simulate(sa: SystemArrays, x0: np.ndarray, v0: np.ndarray, t_end_s: float,
         p_prev = np.array([pe, pd, pl, ps])
         atol, xs, blocks = _newton_arrays(sa, newton)
         S = np.zeros((n, n))
-        Sinv = np.zeros((n, n))
         Di = np.zeros((n - ns, n - ns))
         BDi = np.zeros((ns, n - ns))
+        DiC = np.zeros((n - ns, ns))
+        Zref = np.zeros((ns, ns))
+        Mref = np.zeros((ns, ns))
+        flags = np.zeros(1, dtype=np.int64)
         a_hist = a.copy()  # accelerations of the previous step (for the extrapolated predictor)
         i_out = 1
         t = t0_s
@@ -141,15 +144,15 @@ def simulate(sa: SystemArrays, x0: np.ndarray, v0: np.ndarray, t_end_s: float,
                     bp = beta * (1 - af) / (1 - am)
                     gp = gamma * (1 - af) / (1 - am)
                     tangent_fd_into(S, n, x, v, a, t, 1.0, bp * h * h, gp * h, 1.0, xs, sa, False)
-                    if not block_inverse(S, ns, Di, BDi, Sinv, True):
+                    if not np.all(np.isfinite(S)) or np.linalg.slogdet(S)[0] == 0.0:
                         raise SolverError("the tangent at the initial state is singular (check supports and circuits)")
                     first = False
                 # keep the output cadence aligned with global step numbers
                 status, k, t, i_out, nr, ni = march(
                     x, v, a, at, t, h, m, output_every, am, af, beta, gamma, newton.rtol, newton.max_iter,
-                    newton.contraction, newton.refresh_after, atol, xs, S, Sinv, Di, BDi, W, p_prev, sa,
-                    out_t, out_x, out_v, out_a, out_e, i_out, blocks, PREDICTORS[newton.predictor], a_hist,
-                    newton.broyden, bool(energy))
+                    newton.contraction, newton.refresh_after, newton.mass_update_after, atol, xs, S, Di, BDi, DiC,
+                    Zref, Mref, flags, W, p_prev, sa, out_t, out_x, out_v, out_a, out_e, i_out, blocks,
+                    PREDICTORS[newton.predictor], a_hist, bool(energy))
                 done += k
                 n_ref += nr
                 n_it += ni

@@ -26,6 +26,7 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
+from ..beam.mass import strain_mass_into
 from ..system import evaluate, evaluate_energies, evaluate_residual
 
 
@@ -74,7 +75,11 @@ class NewtonSettings:
     voltage, current, inflow) of each iteration, through their weighted RMS norm; the relative
     part is taken against the largest rate of the component's block. The tangent is refreshed
     when an iteration contracts the error by less than ``contraction`` or when a step needs more
-    than ``refresh_after`` iterations; ``broyden`` updates the stored inverse between refreshes.
+    than ``refresh_after`` iterations. Fixed steps move the tangent's structural mass block to
+    the predicted configuration (an analytic O(ne^2) update, no residual evaluations) before a
+    step whose predecessor needed more than ``mass_update_after`` iterations (``max_iter`` or
+    more: never). ``broyden`` (error-controlled steps only) updates the stored inverse between
+    refreshes instead.
     """
 
     # 1e-5: on the seed-wing limit cycle (dt = 1 ms) the 100 s amplitude and RMS voltages move by
@@ -84,11 +89,16 @@ class NewtonSettings:
     atol_voltage_V: float = 1e-7
     atol_current_A: float = 1e-10
     atol_inflow_m_s: float = 1e-7
-    # lazy refresh: a tangent refresh costs ~30 residuals, an iteration one; on the violent
-    # limit cycle of the seed wing these values take 20 % less time than (12, 0.9, 8)
+    # lazy refresh: a tangent refresh costs ~30 residuals, an iteration one. On the violent
+    # limit cycle of the seed wing (1.5 s window, us per step): refresh_after 5 / 6 / 7 / 8 / 9 /
+    # 12 -> 198 / 194 / 175-186 / 187 / 199 / 202 (7: 5.5 iterations and 0.004 refreshes per step)
     max_iter: int = 20
     contraction: float = 0.95
-    refresh_after: int = 12
+    refresh_after: int = 7
+    # 2: the mass update every step on the limit cycle (4 / 5 / 6: 206 / 244 / 286 us per step
+    # against 175-186), and rarely on gentle motions (2 iterations per step), where it would cost
+    # ~25 us per step for nothing
+    mass_update_after: int = 2
     predictor: str = "constant_acceleration"
     broyden: bool = True
 
@@ -101,6 +111,9 @@ class NewtonSettings:
             raise ValueError(f"NewtonSettings.predictor must be one of {sorted(PREDICTORS)}")
         if self.max_iter < 1:
             raise ValueError("NewtonSettings.max_iter must be >= 1")
+        for name in ("refresh_after", "mass_update_after"):
+            if getattr(self, name) < 0:
+                raise ValueError(f"NewtonSettings.{name} must be >= 0, got {getattr(self, name)!r}")
 
 
 @njit(cache=True, inline="always")  # glue: inlined so its callees are optimized once, in march
@@ -412,19 +425,196 @@ def block_inverse(S, ns, Di, BDi, Sinv, full):
     return True
 
 
+@njit(cache=True, no_cpython_wrapper=True, no_cfunc_wrapper=True)
+def lu_factor_into(A, piv):
+    """In-place LU factorization with partial pivoting (``A = P L U``); False if singular."""
+    n = A.shape[0]
+    for c in range(n):
+        p = c
+        mx = abs(A[c, c])
+        for i in range(c + 1, n):
+            if abs(A[i, c]) > mx:
+                mx = abs(A[i, c])
+                p = i
+        if mx == 0.0 or not math.isfinite(mx):
+            return False
+        piv[c] = p
+        if p != c:
+            for j in range(n):
+                tmp = A[c, j]
+                A[c, j] = A[p, j]
+                A[p, j] = tmp
+        inv_p = 1.0 / A[c, c]
+        for i in range(c + 1, n):
+            f = A[i, c] * inv_p
+            A[i, c] = f
+            if f != 0.0:
+                for j in range(c + 1, n):
+                    A[i, j] -= f * A[c, j]
+    return True
+
+
+@njit(cache=True, no_cpython_wrapper=True, no_cfunc_wrapper=True)
+def lu_solve_into(LU, piv, b):
+    """Solve in place with the factors of :func:`lu_factor_into`."""
+    n = LU.shape[0]
+    for c in range(n):
+        p = piv[c]
+        if p != c:
+            tmp = b[c]
+            b[c] = b[p]
+            b[p] = tmp
+    for i in range(n):
+        acc = b[i]
+        for j in range(i):
+            acc -= LU[i, j] * b[j]
+        b[i] = acc
+    for i in range(n - 1, -1, -1):
+        acc = b[i]
+        for j in range(i + 1, n):
+            acc -= LU[i, j] * b[j]
+        b[i] = acc / LU[i, i]
+
+
+@njit(cache=True, no_cpython_wrapper=True, no_cfunc_wrapper=True)
+def schur_parts(S, ns, Di, BDi, DiC, Z, full):
+    """The blocks of S = [[A, B], [C, D]] (strains first) that a Schur-complement solve needs:
+    ``Di = D^-1`` and ``BDi = B D^-1`` (recomputed only if ``full``), ``DiC = D^-1 C`` and
+    ``Z = A - B D^-1 C``. False if ``D`` is singular."""
+    n = S.shape[0]
+    m = n - ns
+    if full and m > 0:
+        D = np.empty((m, m))
+        B = np.empty((ns, m))
+        for i in range(m):
+            for j in range(m):
+                D[i, j] = S[ns + i, ns + j]
+        for i in range(ns):
+            for j in range(m):
+                B[i, j] = S[i, ns + j]
+        if not inverse_into(D, Di, np.empty((m, m))):
+            return False
+        gemm_into(B, Di, BDi, 1.0, 0.0)
+    C = np.empty((m, ns))
+    for i in range(m):
+        for j in range(ns):
+            C[i, j] = S[ns + i, j]
+    for i in range(ns):
+        for j in range(ns):
+            Z[i, j] = S[i, j]
+    gemm_into(BDi, C, Z, -1.0, 1.0)
+    gemm_into(Di, C, DiC, 1.0, 0.0)
+    return True
+
+
+@njit(cache=True, no_cpython_wrapper=True, no_cfunc_wrapper=True)
+def row_envelopes(A, env):
+    """env[i] = (first, last + 1) column of the nonzeros of row i of ``A`` ((0, 0) if none)."""
+    for i in range(A.shape[0]):
+        lo = A.shape[1]
+        hi = 0
+        for j in range(A.shape[1]):
+            if A[i, j] != 0.0:
+                if j < lo:
+                    lo = j
+                hi = j + 1
+        env[i, 0] = min(lo, hi)
+        env[i, 1] = hi
+
+
+@njit(cache=True, no_cpython_wrapper=True, no_cfunc_wrapper=True, fastmath={"reassoc", "contract"})
+def schur_solve_into(r, ns, LU, piv, Di, BDi, DiC, env_Di, env_DiC, g):
+    """g = S^-1 r by the Schur complement: g1 = Z^-1 (r1 - B D^-1 r2), g2 = D^-1 r2 - D^-1 C g1.
+
+    The products with ``Di`` (block diagonal: a block per strip and one for the circuits) and
+    ``DiC`` (a strip sees the strains upstream of it) run over their rows' nonzero envelopes.
+    """
+    n = r.shape[0]
+    m = n - ns
+    for i in range(ns):
+        acc = r[i]
+        for j in range(m):
+            acc -= BDi[i, j] * r[ns + j]
+        g[i] = acc
+    lu_solve_into(LU, piv, g[:ns])
+    for i in range(m):
+        acc = 0.0
+        for j in range(env_Di[i, 0], env_Di[i, 1]):
+            acc += Di[i, j] * r[ns + j]
+        for j in range(env_DiC[i, 0], env_DiC[i, 1]):
+            acc -= DiC[i, j] * g[j]
+        g[ns + i] = acc
+
+
+@njit(cache=True, inline="always")  # glue: inlined so its callees are optimized once, in march
+def _newton_schur(x1, v1, a1, t1, cx, cv, ns, LU, piv, Di, BDi, DiC, env_Di, env_DiC, atol, rtol, vref, max_iter,
+                  contraction, sa):
+    """Modified Newton on A_{n+1} in place with the Schur-complement solve of the step's tangent
+    (see :func:`march`). Returns (converged, iterations, improved) as :func:`_newton`."""
+    n = x1.shape[0]
+    S0 = np.empty((0, 0))
+    e0 = np.empty(0)
+    g = np.empty(n)
+    prev_err = 1e300
+    err0 = 1e300
+    converged = False
+    improved = False
+    its = max_iter
+    for it in range(max_iter):
+        r = evaluate_residual(x1, v1, a1, t1, 1.0, sa, S0, e0)
+        schur_solve_into(r, ns, LU, piv, Di, BDi, DiC, env_Di, env_DiC, g)
+        err = 0.0
+        for i in range(n):
+            da = -g[i]
+            a1[i] += da
+            x1[i] += cx * da
+            v1[i] += cv * da
+            e_i = cv * da / (atol[i] + rtol * max(abs(v1[i]), vref[i]))
+            err += e_i * e_i
+        err = math.sqrt(err / n)
+        if not math.isfinite(err):
+            its = it + 1
+            break
+        if err <= 1.0:
+            converged = True
+            improved = True
+            its = it + 1
+            break
+        if it == 0:
+            err0 = err
+        if it > 1 and err > contraction * prev_err:
+            improved = err < 0.1 * err0
+            its = it + 1
+            break
+        prev_err = err
+    else:
+        improved = prev_err < 0.1 * err0
+    return converged, its, improved
+
+
 @njit(cache=True)
 def march(x, v, a, at, t, h, n_steps, out_every, am, af, beta, gamma, rtol, max_iter, contraction,
-          refresh_after, atol, xscale, S, Sinv, Di, BDi, W, p_prev, sa, out_t, out_x, out_v, out_a, out_e,
-          i_out, block_start, predictor, a_hist, broyden, energy):
+          refresh_after, mass_after, atol, xscale, S, Di, BDi, DiC, Zref, Mref, flags, W, p_prev, sa, out_t, out_x,
+          out_v, out_a, out_e, i_out, block_start, predictor, a_hist, energy):
     """Advance ``n_steps`` steps in place. Returns (status, steps_done, t, i_out, n_refresh, n_iter).
 
     status: 0 ok, 1 Newton failed, 2 non-finite state. Without ``energy`` the energy terms are not
     evaluated (zeros stored; a run that only needs the motion saves ~a third of a residual per step).
     ``W`` accumulates (W_ext, W_damp, W_load, W_source) by the trapezoidal rule; ``p_prev``
-    holds the powers at the start of the step. ``S`` holds the current tangent and ``Sinv`` its
-    inverse (``Di``, ``BDi``: the blocks :func:`block_inverse` keeps); a routine refresh and the
-    first retry of a step recompute the twist and bending columns of ``S`` (the part that follows
-    the configuration), the second retry all of them. A retry continues from the failed attempt's
+    holds the powers at the start of the step.
+
+    The Newton matrix of a step is the stored tangent ``S`` (difference columns, refreshed
+    lazily) with its structural strain-mass block moved to the step's predicted configuration:
+    ``Z = Zref + M(eps_pred) - Mref`` for the Schur complement ``Zref = A - B D^-1 C`` of ``S``
+    (strain block ``A``, first-order block ``D``), ``Mref`` the analytic mass at the refresh
+    (:func:`~piezowing.beam.mass.strain_mass_into`). The mass block drifts fastest with the
+    configuration: on the seed wing's limit cycle a tangent one step old contracts Newton by
+    ~0.2 per iteration, ~0.04 with the mass moved, and after 80 steps >1 (diverging) against ~0.2.
+    ``Z`` is factored again before a step whose predecessor needed more than ``mass_after``
+    iterations. ``flags[0] == 0`` means ``S`` is new (from the caller): its blocks ``Di``,
+    ``BDi``, ``DiC``, ``Zref`` and ``Mref`` are built first. A routine refresh and the first
+    retry of a step recompute the twist and bending columns of ``S`` (the part that follows the
+    configuration), the second retry all of them. A retry continues from the failed attempt's
     last iterate when that is 10x closer than its first, otherwise from the predictor.
     """
     n = x.shape[0]
@@ -441,6 +631,20 @@ def march(x, v, a, at, t, h, n_steps, out_every, am, af, beta, gamma, rtol, max_
     a_pred = np.empty(n)
     x1 = np.empty(n)
     v1 = np.empty(n)
+    LU = np.empty((ns, ns))
+    Mnow = np.empty((ns, ns))
+    piv = np.empty(ns, dtype=np.int64)
+    env_Di = np.zeros((n - ns, 2), dtype=np.int64)
+    env_DiC = np.zeros((n - ns, 2), dtype=np.int64)
+    if flags[0] == 0:
+        # n >= 0: a run-time True (a literal argument would compile another specialization)
+        if not schur_parts(S, ns, Di, BDi, DiC, Zref, n >= 0):
+            return 1, 0, t, i_out, n_refresh, n_iter_total
+        strain_mass_into(x[:ns], sa.lengths, sa.joints, sa.h_root, sa.mass_sec, Mref)
+        flags[0] = 1
+    row_envelopes(Di, env_Di)
+    row_envelopes(DiC, env_DiC)
+    mass_due = True  # the step tangent is factored before the first step
     for step in range(n_steps):
         t1 = t + h
         converged = False
@@ -474,13 +678,32 @@ def march(x, v, a, at, t, h, n_steps, out_every, am, af, beta, gamma, rtol, max_
                 # routine refresh and first retry: twist and bending columns; second retry: all
                 evaluate(x1, v1, a1, t1, 1.0, sa, S, ns if attempt < 2 else n, cx, cv, 1.0, xscale, attempt < 2,
                          np.empty(0))
-                if not block_inverse(S, ns, Di, BDi, Sinv, attempt == 2):
+                if not schur_parts(S, ns, Di, BDi, DiC, Zref, attempt == 2):
                     return 1, step, t, i_out, n_refresh, n_iter_total
+                strain_mass_into(x1[:ns], sa.lengths, sa.joints, sa.h_root, sa.mass_sec, Mref)
+                row_envelopes(Di, env_Di)
+                row_envelopes(DiC, env_DiC)
+                for i in range(ns):
+                    for j in range(ns):
+                        LU[i, j] = Zref[i, j]
                 n_refresh += 1
                 need_refresh = False
-            # the last retry is plain modified Newton on the full fresh tangent (the robust fallback)
-            converged, it_used, improved = _newton(x1, v1, a1, t1, cx, cv, Sinv, atol, rtol, vref, max_iter,
-                                                   contraction, broyden and attempt < 2, sa)
+                mass_due = False
+                if not lu_factor_into(LU, piv):
+                    return 1, step, t, i_out, n_refresh, n_iter_total
+            elif mass_due:
+                # the stored tangent with its mass block moved to the predicted configuration,
+                # factored for this step and the next ones
+                strain_mass_into(x1[:ns], sa.lengths, sa.joints, sa.h_root, sa.mass_sec, Mnow)
+                for i in range(ns):
+                    for j in range(ns):
+                        LU[i, j] = Zref[i, j] + Mnow[i, j] - Mref[i, j]
+                mass_due = False
+                if not lu_factor_into(LU, piv):
+                    need_refresh = True  # not a failure yet: the retry refreshes the tangent
+                    continue
+            converged, it_used, improved = _newton_schur(x1, v1, a1, t1, cx, cv, ns, LU, piv, Di, BDi, DiC, env_Di,
+                                                         env_DiC, atol, rtol, vref, max_iter, contraction, sa)
             n_iter_total += it_used
             if converged:
                 break
@@ -489,6 +712,8 @@ def march(x, v, a, at, t, h, n_steps, out_every, am, af, beta, gamma, rtol, max_
             return 1, step, t, i_out, n_refresh, n_iter_total
         if it_used > refresh_after:
             need_refresh = True
+        if it_used > mass_after:
+            mass_due = True
         finite = True
         for i in range(n):
             at[i] = ((1.0 - af) * a1[i] + af * a[i] - am * at[i]) / (1.0 - am)

@@ -1,0 +1,249 @@
+"""Generalized mass ``M_FF = J^T M J`` of the strains in O(ne^2), without forming ``J``.
+
+A strain of element ``e`` moves the nodes of element ``e`` beyond its start and, rigidly, every
+node outboard of the element's end. Every column of ``J`` is therefore a *twist*: a translation
+``u`` (of the point at the root frame's origin) and a small rotation ``theta``, acting on a node's
+``H = [p; w_x; w_y; w_z]`` as ``delta p = u + theta x p``, ``delta w_i = theta x w_i``. A strain
+has two twists: that of its element's mid node and that of its end node (shared by all outboard
+nodes).
+
+The kinetic-energy form ``sum_ab M_ab delta r_a . delta r_b`` of two nodes ``n``, ``m`` of one
+element (rows ``r_a`` of their ``H``, sectional 4 x 4 mass ``M`` and the consistent weight
+``W_nm``) is a 6 x 6 matrix of the twists,
+
+    I_nm = [[M_00 I,       -[q_m]x          ],
+            [[q'_n]x,       tr(N) I - N^T    ]],
+    N = H_n^T M H_m,  q_m = (M H_m)_0,  q'_n = (M^T H_n)_0,
+
+and the outboard part of the mass is a running sum of these ("composite inertia", as in the
+composite-rigid-body algorithm of robotics): ``M_FF[c, d] = xi_c . Psi_d`` for strains ``c`` of
+an element before ``d``'s, with ``Psi_d`` the composite outboard of ``d`` applied to ``d``'s
+twists. About 50k multiply-adds at 10 elements (the difference tangent's 40 columns cost 40
+residual evaluations). Used by the time stepper to follow the configuration-dependent mass
+between tangent refreshes; checked against :func:`~piezowing.beam.kinematics.mass_matrix`
+(the explicit ``J^T M J``) in the tests.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from .expmap import _coeffs, _fill_lin, mm43_into, mm_a_into
+
+
+@njit(cache=True, no_cpython_wrapper=True, no_cfunc_wrapper=True)
+def _twist_into(D, Hn, xi):
+    """Twist ``xi = (u, theta)`` of a node's frame derivative ``D`` (4 x 3) at frame ``Hn``."""
+    t0 = 0.0
+    t1 = 0.0
+    t2 = 0.0
+    for i in range(1, 4):
+        w0 = Hn[i, 0]
+        w1 = Hn[i, 1]
+        w2 = Hn[i, 2]
+        d0 = D[i, 0]
+        d1 = D[i, 1]
+        d2 = D[i, 2]
+        t0 += w1 * d2 - w2 * d1
+        t1 += w2 * d0 - w0 * d2
+        t2 += w0 * d1 - w1 * d0
+    t0 *= 0.5
+    t1 *= 0.5
+    t2 *= 0.5
+    p0 = Hn[0, 0]
+    p1 = Hn[0, 1]
+    p2 = Hn[0, 2]
+    xi[0] = D[0, 0] - (t1 * p2 - t2 * p1)
+    xi[1] = D[0, 1] - (t2 * p0 - t0 * p2)
+    xi[2] = D[0, 2] - (t0 * p1 - t1 * p0)
+    xi[3] = t0
+    xi[4] = t1
+    xi[5] = t2
+
+
+@njit(cache=True, no_cpython_wrapper=True, no_cfunc_wrapper=True)
+def _pair_inertia_into(Hn, Hm, M, w, out, MR, N):
+    """``out = w I_nm`` (6 x 6), the kinetic-energy form of two nodes' twists (module doc)."""
+    for a in range(4):
+        for j in range(3):
+            MR[a, j] = M[a, 0] * Hm[0, j] + M[a, 1] * Hm[1, j] + M[a, 2] * Hm[2, j] + M[a, 3] * Hm[3, j]
+    for i in range(3):
+        for j in range(3):
+            N[i, j] = Hn[0, i] * MR[0, j] + Hn[1, i] * MR[1, j] + Hn[2, i] * MR[2, j] + Hn[3, i] * MR[3, j]
+    tr = N[0, 0] + N[1, 1] + N[2, 2]
+    q0 = w * MR[0, 0]
+    q1 = w * MR[0, 1]
+    q2 = w * MR[0, 2]
+    r0 = w * (M[0, 0] * Hn[0, 0] + M[1, 0] * Hn[1, 0] + M[2, 0] * Hn[2, 0] + M[3, 0] * Hn[3, 0])
+    r1 = w * (M[0, 0] * Hn[0, 1] + M[1, 0] * Hn[1, 1] + M[2, 0] * Hn[2, 1] + M[3, 0] * Hn[3, 1])
+    r2 = w * (M[0, 0] * Hn[0, 2] + M[1, 0] * Hn[1, 2] + M[2, 0] * Hn[2, 2] + M[3, 0] * Hn[3, 2])
+    m00 = w * M[0, 0]
+    for i in range(6):
+        for j in range(6):
+            out[i, j] = 0.0
+    for i in range(3):
+        out[i, i] = m00
+        for j in range(3):
+            out[3 + i, 3 + j] = -w * N[j, i]
+        out[3 + i, 3 + i] += w * tr
+    # translation-rotation block: -[q_m]x ; rotation-translation block: [q'_n]x
+    out[0, 4] = q2
+    out[0, 5] = -q1
+    out[1, 3] = -q2
+    out[1, 5] = q0
+    out[2, 3] = q1
+    out[2, 4] = -q0
+    out[3, 1] = -r2
+    out[3, 2] = r1
+    out[4, 0] = r2
+    out[4, 2] = -r0
+    out[5, 0] = -r1
+    out[5, 1] = r0
+
+
+@njit(cache=True, no_cpython_wrapper=True, no_cfunc_wrapper=True)
+def _matvec6_add(A, x, y):
+    """y += A x for 6 x 6 ``A``."""
+    for i in range(6):
+        acc = 0.0
+        for j in range(6):
+            acc += A[i, j] * x[j]
+        y[i] += acc
+
+
+#: node pairs (n, m) of an element with a nonzero consistent weight, and the weights (x l / 12)
+_PAIRS_N = (0, 0, 1, 1, 1, 2, 2)
+_PAIRS_M = (0, 1, 0, 1, 2, 1, 2)
+_PAIRS_W = (2.0, 1.0, 1.0, 4.0, 1.0, 1.0, 2.0)
+
+
+@njit(cache=True)
+def strain_mass_into(eps, lengths, joints, h_root, mass_sec, Mff):
+    """``Mff`` (4 ne x 4 ne) = the structural generalized mass ``J^T M J`` at strains ``eps``.
+
+    The consistent (piecewise-linear) mass weights of
+    :func:`~piezowing.beam.kinematics.inertial_forces`; aerodynamic apparent mass not included.
+    The sectional mass matrices must be symmetric (as every physical one is; the builder makes
+    them so).
+    """
+    ne = lengths.shape[0]
+    ns = 4 * ne
+    H = np.empty((3 * ne, 4, 3))
+    A = np.empty((4, 4))
+    A2 = np.empty((4, 4))
+    A3 = np.empty((4, 4))
+    Dj = np.empty((4, 4))
+    P1 = np.empty((4, 4))
+    P2 = np.empty((4, 4))
+    P3 = np.empty((4, 4))
+    P4 = np.empty((4, 4))
+    P5 = np.empty((4, 4))
+    dE = np.empty((4, 4))
+    D = np.empty((4, 3))
+    unit = np.zeros(4)
+    cf = np.empty((2, 4))
+    xi = np.empty((ns, 2, 6))  # twists of each strain at its element's mid (0) and end (1) node
+    Ip = np.empty((ne, 7, 6, 6))  # weighted pair forms W_nm I_nm of each element
+    Cmp = np.zeros((6, 6))  # composite of the elements outboard of the current one
+    MR = np.empty((4, 3))
+    N = np.empty((3, 3))
+    alpha = np.empty(6)
+    beta = np.empty(6)
+    psi = np.empty((ns, 6))
+    # forward: nodes, twists and the pair forms
+    for e in range(ne):
+        n0 = 3 * e
+        if e == 0:
+            mm43_into(joints[0], h_root, H[0])
+        else:
+            mm43_into(joints[e], H[n0 - 1], H[n0])
+        ee = eps[4 * e : 4 * e + 4]
+        _fill_lin(ee, A, 1.0)
+        mm_a_into(A, A, A2)
+        mm_a_into(A, A2, A3)
+        for k in range(2):
+            s = 0.5 * lengths[e] * (k + 1)
+            c2, c3, c2m, c3m, _, _ = _coeffs(ee, s)
+            cf[k, 0] = c2
+            cf[k, 1] = c3
+            cf[k, 2] = c2m
+            cf[k, 3] = c3m
+            for i in range(4):
+                for j in range(4):
+                    dE[i, j] = s * A[i, j] + c2 * A2[i, j] + c3 * A3[i, j]
+                dE[i, i] += 1.0
+            mm43_into(dE, H[n0], H[n0 + k + 1])
+        for j in range(4):
+            for q in range(4):
+                unit[q] = 0.0
+            unit[j] = 1.0
+            _fill_lin(unit, Dj, 0.0)
+            mm_a_into(Dj, A, P1)  # d a
+            mm_a_into(A, Dj, P2)  # a d
+            mm_a_into(Dj, A2, P3)  # d a^2
+            mm_a_into(A, P1, P4)  # a d a
+            mm_a_into(A, P2, P5)  # a^2 d
+            dmu = 2.0 * ee[j] if j > 0 else 0.0
+            for k in range(2):
+                s = 0.5 * lengths[e] * (k + 1)
+                c2 = cf[k, 0]
+                c3 = cf[k, 1]
+                c2m = dmu * cf[k, 2]
+                c3m = dmu * cf[k, 3]
+                # every matrix here has a zero first column (as a and the directions)
+                for r in range(4):
+                    for c in range(1, 4):
+                        dE[r, c] = (s * Dj[r, c] + c2 * (P1[r, c] + P2[r, c]) + c3 * (P3[r, c] + P4[r, c] + P5[r, c])
+                                    + c2m * A2[r, c] + c3m * A3[r, c])
+                H0 = H[n0]
+                for r in range(4):
+                    for c in range(3):
+                        D[r, c] = dE[r, 1] * H0[1, c] + dE[r, 2] * H0[2, c] + dE[r, 3] * H0[3, c]
+                _twist_into(D, H[n0 + k + 1], xi[4 * e + j, k])
+        w0 = lengths[e] / 12.0
+        for p in range(7):
+            if p == 2 or p == 5:
+                # (1, 0) and (2, 1): transposes of (0, 1) and (1, 2) (the sectional mass is symmetric)
+                for i in range(6):
+                    for j in range(6):
+                        Ip[e, p, i, j] = Ip[e, p - 1, j, i]
+            else:
+                _pair_inertia_into(H[n0 + _PAIRS_N[p]], H[n0 + _PAIRS_M[p]], mass_sec[e], w0 * _PAIRS_W[p], Ip[e, p],
+                                   MR, N)
+    # reverse: composites, Psi_d and the diagonal blocks
+    for e in range(ne - 1, -1, -1):
+        for jd in range(4):
+            d = 4 * e + jd
+            x1 = xi[d, 0]
+            x2 = xi[d, 1]
+            for i in range(6):
+                alpha[i] = 0.0
+                beta[i] = 0.0
+            _matvec6_add(Cmp, x2, alpha)
+            _matvec6_add(Ip[e, 5], x1, alpha)  # (2, 1)
+            _matvec6_add(Ip[e, 6], x2, alpha)  # (2, 2)
+            _matvec6_add(Ip[e, 3], x1, beta)  # (1, 1)
+            _matvec6_add(Ip[e, 4], x2, beta)  # (1, 2)
+            for i in range(6):
+                psi[d, i] = alpha[i] + beta[i]
+            _matvec6_add(Ip[e, 1], x1, psi[d])  # (0, 1)
+            for jc in range(4):
+                c = 4 * e + jc
+                acc = 0.0
+                for i in range(6):
+                    acc += xi[c, 1, i] * alpha[i] + xi[c, 0, i] * beta[i]
+                Mff[c, d] = acc
+        for p in range(7):
+            for i in range(6):
+                for j in range(6):
+                    Cmp[i, j] += Ip[e, p, i, j]
+    # strains of earlier elements: M[c, d] = xi_c(end) . Psi_d (and its transpose)
+    for d in range(ns):
+        ed = d // 4
+        for c in range(4 * ed):
+            acc = 0.0
+            for i in range(6):
+                acc += xi[c, 1, i] * psi[d, i]
+            Mff[c, d] = acc
+            Mff[d, c] = acc

@@ -1,0 +1,63 @@
+"""The analytic strain mass block (composite inertias) against the explicit J^T M J."""
+
+import numpy as np
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+import piezowing as pw
+from piezowing.beam.kinematics import jacobian, mass_matrix
+from piezowing.beam.mass import strain_mass_into
+from piezowing.beam.section import sectional_mass_matrix
+from piezowing.build import build_model
+
+
+def _both(eps, lengths, joints, h_root, mass_sec):
+    ref = mass_matrix(jacobian(eps, lengths, joints, h_root), lengths, mass_sec)
+    out = np.full_like(ref, np.nan)
+    strain_mass_into(eps, lengths, joints, h_root, mass_sec, out)
+    return ref, out
+
+
+def test_seed_wing_mass_block_at_a_large_deformation():
+    sa = build_model(pw.load_case("seed_wing_lco_harvesting")).arrays
+    rng = np.random.default_rng(1)
+    ne = sa.lengths.shape[0]
+    # curvatures up to 0.1 1/m over a 16 m wing (tip rotations of order a radian), 1 % extension
+    eps = np.zeros(4 * ne)
+    eps[0::4] = 0.01 * rng.standard_normal(ne)
+    for j in (1, 2, 3):
+        eps[j::4] = 0.1 * rng.standard_normal(ne)
+    ref, out = _both(eps, sa.lengths, sa.joints, sa.h_root, sa.mass_sec)
+    # the same sums in another order: round-off (8e-16 of the largest entry measured)
+    assert np.abs(out - ref).max() < 1e-12 * np.abs(ref).max()
+    # symmetric: the element blocks are summed per entry, so to round-off only
+    assert np.abs(out - out.T).max() < 1e-13 * np.abs(ref).max()
+
+
+@settings(max_examples=25, deadline=None)
+@given(seed=st.integers(0, 2**32 - 1), ne=st.integers(1, 6))
+def test_random_chains_with_offsets_and_joints(seed, ne):
+    """Random strains, element lengths, joint rotations, root frame and sectional mass (centre of
+    mass offsets and all inertias): the composite sums equal the explicit product."""
+    rng = np.random.default_rng(seed)
+    lengths = rng.uniform(0.2, 2.0, ne)
+    eps = rng.standard_normal(4 * ne) * np.tile([0.05, 1.0, 1.0, 1.0], ne)
+
+    def rot():
+        q, _ = np.linalg.qr(rng.standard_normal((3, 3)))
+        return q * np.sign(np.linalg.det(q))
+
+    joints = np.zeros((ne, 4, 4))
+    for e in range(ne):
+        joints[e, 0, 0] = 1.0
+        joints[e, 1:, 1:] = rot()
+    h_root = np.vstack([rng.standard_normal(3), rot()])
+    def section():
+        jx, jy, jz = rng.uniform(0.001, 0.05, 3)  # second moments: the inertias obey the triangle inequality
+        return sectional_mass_matrix(rng.uniform(0.5, 3.0), *rng.uniform(-0.2, 0.2, 2), jy + jz, jx + jz, jx + jy,
+                                     rng.uniform(-0.5, 0.5) * min(jy, jz))
+
+    mass_sec = np.array([section() for _ in range(ne)])
+    ref, out = _both(eps, lengths, joints, h_root, mass_sec)
+    # round-off of sums of O(ne^2) terms (1e-15 typical)
+    assert np.abs(out - ref).max() < 1e-11 * np.abs(ref).max()
