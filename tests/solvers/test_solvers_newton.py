@@ -155,3 +155,82 @@ def test_broyden_pass_equals_the_three_products():
             np.testing.assert_allclose(g, ref @ r, rtol=0, atol=1e-12 * np.abs(ref).sum(axis=1).max())
             if want_w:
                 np.testing.assert_allclose(wn, s @ ref, rtol=0, atol=1e-12 * np.abs(ref).sum(axis=0).max())
+
+
+def test_lu_factor_and_solve_against_numpy():
+    """The written-out LU (four rows per pass, partial pivoting) against LAPACK's solve."""
+    from numba import njit
+
+    from piezowing.solvers.genalpha import lu_factor_into, lu_solve_into
+
+    @njit
+    def solve(A, b):  # the kernels have no Python entry
+        LU = A.copy()
+        piv = np.empty(A.shape[0], np.int64)
+        ok = lu_factor_into(LU, piv)
+        x = b.copy()
+        if ok:
+            lu_solve_into(LU, piv, x)
+        return ok, x
+
+    rng = np.random.default_rng(5)
+    for n in (1, 3, 7, 40, 41, 43):  # the four-row passes and every remainder length
+        A = rng.standard_normal((n, n)) * np.logspace(-6, 3, n)[:, None]
+        A[0, 0] = 0.0  # pivoting needed
+        b = rng.standard_normal(n)
+        if n == 1:
+            A[0, 0] = 2.0
+        ok, x = solve(A, b)
+        assert ok
+        ref = np.linalg.solve(A, b)
+        # round-off x condition number (1e-12 typical here)
+        assert np.abs(x - ref).max() < 1e-8 * np.abs(ref).max()
+    A[:, 5] = 0.0  # an exact zero pivot is reported
+    assert not solve(A, b)[0]
+    A[:, 5] = 1.0
+    A[3, 2] = np.nan
+    assert not solve(A, b)[0]
+
+
+def test_schur_solve_equals_the_dense_solve():
+    """Schur-complement solve (strain block by LU, block-diagonal first-order block, row
+    envelopes) against numpy on a matrix with the tangent's structure."""
+    from numba import njit
+
+    from piezowing.solvers.genalpha import lu_factor_into, row_envelopes, schur_parts, schur_solve_into
+
+    @njit
+    def solve(S, ns, r, dM):
+        n = S.shape[0]
+        m = n - ns
+        Di, BDi, DiC = np.zeros((m, m)), np.zeros((ns, m)), np.zeros((m, ns))
+        Z = np.zeros((ns, ns))
+        ok = schur_parts(S, ns, Di, BDi, DiC, Z, n >= 0)
+        LU = Z + dM  # the step's moved mass block enters the Schur complement only
+        piv = np.empty(ns, np.int64)
+        ok = ok and lu_factor_into(LU, piv)
+        e1, e2 = np.zeros((m, 2), np.int64), np.zeros((m, 2), np.int64)
+        row_envelopes(Di, e1)
+        row_envelopes(DiC, e2)
+        g = np.empty(n)
+        schur_solve_into(r, ns, LU, piv, Di, BDi, DiC, e1, e2, g)
+        return ok, g
+
+    rng = np.random.default_rng(2)
+    ns, nb, nblk = 12, 4, 3  # strains, and three 4 x 4 first-order blocks
+    n = ns + nb * nblk
+    S = rng.standard_normal((n, n)) + 8.0 * np.eye(n)
+    D = np.zeros((nb * nblk, nb * nblk))
+    for k in range(nblk):
+        D[k * nb:(k + 1) * nb, k * nb:(k + 1) * nb] = rng.standard_normal((nb, nb)) + 5.0 * np.eye(nb)
+    S[ns:, ns:] = D
+    S[ns:ns + nb, 8:ns] = 0.0  # the first strip does not see the outboard strains
+    dM = 0.1 * rng.standard_normal((ns, ns))
+    r = rng.standard_normal(n)
+    ok, g = solve(S, ns, r, dM)
+    assert ok
+    S2 = S.copy()
+    S2[:ns, :ns] += dM
+    ref = np.linalg.solve(S2, r)
+    # well-conditioned: round-off (1e-15 typical)
+    assert np.abs(g - ref).max() < 1e-12 * np.abs(ref).max()
