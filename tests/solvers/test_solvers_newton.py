@@ -234,3 +234,37 @@ def test_schur_solve_equals_the_dense_solve():
     ref = np.linalg.solve(S2, r)
     # well-conditioned: round-off (1e-15 typical)
     assert np.abs(g - ref).max() < 1e-12 * np.abs(ref).max()
+
+
+@pytest.mark.parametrize("coupled", [False, True])
+def test_block_diagonal_inverse(coupled):
+    """D^-1 by diagonal blocks (found from the zero pattern), or as one block when a coupling
+    breaks the pattern, against numpy."""
+    from numba import njit
+
+    from piezowing.solvers.genalpha import _block_diagonal_inverse
+
+    @njit
+    def inv(D):
+        Di = np.full_like(D, np.nan)
+        ok = _block_diagonal_inverse(D, Di)
+        return ok, Di
+
+    rng = np.random.default_rng(4)
+    sizes = [3, 1, 4, 4, 2]
+    m = sum(sizes)
+    D = np.zeros((m, m))
+    k = 0
+    for b in sizes:
+        D[k:k + b, k:k + b] = rng.standard_normal((b, b)) + 3.0 * np.eye(b)
+        k += b
+    if coupled:
+        D[m - 1, 0] = 0.7  # the last block sees the first: not block diagonal any more
+    ok, Di = inv(D)
+    assert ok
+    # round-off of small well-conditioned blocks
+    np.testing.assert_allclose(Di @ D, np.eye(m), atol=1e-12)
+    if not coupled:
+        assert Di[0, 3] == 0.0 and Di[3, 0] == 0.0  # exact zeros outside the blocks
+    D[4, :] = 0.0  # a singular block is reported
+    assert not inv(D)[0]

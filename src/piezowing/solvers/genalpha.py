@@ -497,6 +497,62 @@ def lu_solve_into(LU, piv, b):
 
 
 @njit(cache=True, no_cpython_wrapper=True, no_cfunc_wrapper=True)
+def _block_diagonal_inverse(D, Di):
+    """Di = D^-1, block by block when ``D`` is block diagonal (the first-order states: a block
+    per strip and one for the circuits), else as one block. Each block is inverted column by
+    column from its LU factors (the step's own factorization: one elimination routine less to
+    compile): O(sum of block sizes cubed) instead of O(m^3). False if a block is singular."""
+    m = D.shape[0]
+    # lo[i] / hi[i]: the smallest / largest index coupled to i (row or column)
+    lo = np.empty(m, dtype=np.int64)
+    hi = np.empty(m, dtype=np.int64)
+    for i in range(m):
+        lo[i] = i
+        hi[i] = i
+        for j in range(m):
+            if D[i, j] != 0.0 or D[j, i] != 0.0:
+                lo[i] = min(lo[i], j)
+                hi[i] = max(hi[i], j)
+    ends = np.empty(m, dtype=np.int64)  # ends[q]: one past the last index of block q
+    nb = 0
+    start = 0
+    reach = 0
+    for k in range(m):
+        reach = max(reach, hi[k])
+        if lo[k] < start:
+            # coupled to an earlier block: not block diagonal, invert as one block
+            nb = 1
+            ends[0] = m
+            break
+        if reach == k:
+            ends[nb] = k + 1
+            nb += 1
+            start = k + 1
+    for i in range(m):
+        for j in range(m):
+            Di[i, j] = 0.0
+    start = 0
+    for q in range(nb):
+        b = ends[q] - start
+        L = np.empty((b, b))
+        for i in range(b):
+            for j in range(b):
+                L[i, j] = D[start + i, start + j]
+        pv = np.empty(b, dtype=np.int64)
+        if not lu_factor_into(L, pv):
+            return False
+        col = np.empty(b)
+        for j in range(b):
+            for i in range(b):
+                col[i] = 1.0 if i == j else 0.0
+            lu_solve_into(L, pv, col)
+            for i in range(b):
+                Di[start + i, start + j] = col[i]
+        start = ends[q]
+    return True
+
+
+@njit(cache=True, no_cpython_wrapper=True, no_cfunc_wrapper=True)
 def schur_parts(S, ns, Di, BDi, DiC, Z, full):
     """The blocks of S = [[A, B], [C, D]] (strains first) that a Schur-complement solve needs:
     ``Di = D^-1`` and ``BDi = B D^-1`` (recomputed only if ``full``), ``DiC = D^-1 C`` and
@@ -512,18 +568,8 @@ def schur_parts(S, ns, Di, BDi, DiC, Z, full):
         for i in range(ns):
             for j in range(m):
                 B[i, j] = S[i, ns + j]
-        # D^-1 column by column from its LU factors (the step's own factorization code: one
-        # elimination routine less to compile; full refreshes are rare)
-        pv = np.empty(m, dtype=np.int64)
-        if not lu_factor_into(D, pv):
+        if not _block_diagonal_inverse(D, Di):
             return False
-        col = np.empty(m)
-        for j in range(m):
-            for i in range(m):
-                col[i] = 1.0 if i == j else 0.0
-            lu_solve_into(D, pv, col)
-            for i in range(m):
-                Di[i, j] = col[i]
         gemm_into(B, Di, BDi, 1.0, 0.0)
     C = np.empty((m, ns))
     for i in range(m):
