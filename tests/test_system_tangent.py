@@ -16,7 +16,7 @@ from piezowing.build import build_model
 from piezowing.solvers.common import block_scales
 from piezowing.solvers.genalpha import GeneralizedAlpha
 from piezowing.solvers.static import solve_static
-from piezowing.system import mass_columns, residual, sizes, tangent_central, tangent_fd, tangent_fd_into
+from piezowing.system import NO_WORKSPACE, mass_columns, residual, sizes, tangent_central, tangent_fd, tangent_fd_into
 
 
 @pytest.fixture(scope="module")
@@ -98,13 +98,25 @@ def test_evaluate_modes_agree(lco_state):
     r = residual(x, v, a, 0.0, 1.0, sa)
     S = np.zeros((n, n))
     pw7 = np.zeros(7)
-    r_t = evaluate(x, v, a, 0.0, 1.0, sa, S, n, cx, cv, 1.0, xs, False, pw7)
+    r_t = evaluate(x, v, a, 0.0, 1.0, sa, S, n, cx, cv, 1.0, xs, False, pw7, NO_WORKSPACE)
     np.testing.assert_array_equal(r_t, r)  # same arithmetic: bit-identical
     np.testing.assert_array_equal(S, tangent_fd(x, v, a, 0.0, 1.0, cx, cv, 1.0, xs, sa))
     np.testing.assert_array_equal(pw7, np.array(powers(x, v, a, 0.0, sa)))
     only = np.zeros(7)
-    r_p = evaluate(x, v, a, 0.0, 1.0, sa, np.zeros((0, 0)), -1, 0.0, 0.0, 0.0, np.zeros(0), False, only)
+    r_p = evaluate(x, v, a, 0.0, 1.0, sa, np.zeros((0, 0)), -1, 0.0, 0.0, 0.0, np.zeros(0), False, only, NO_WORKSPACE)
     np.testing.assert_array_equal(only, pw7)
+    # a reused workspace (as the step loops keep one) holds another state's kinematics: every
+    # call recomputes it from the root, so the results are bit-identical to fresh arrays
+    ne = sa.lengths.size
+    ws = (np.zeros((3 * ne, 4, 3)), np.zeros((3 * ne, 4, 3)), np.zeros((3 * ne, 4, 3)), np.zeros((ne, 2, 4, 4)),
+          np.zeros((ne, 3, 4, 4)))
+    S2 = np.zeros((n, n))
+    evaluate(1.1 * x, 0.9 * v, a, 0.0, 1.0, sa, S2, n, cx, cv, 1.0, xs, False, np.zeros(7), ws)
+    pw_ws = np.zeros(7)
+    r_ws = evaluate(x, v, a, 0.0, 1.0, sa, S2, n, cx, cv, 1.0, xs, False, pw_ws, ws)
+    np.testing.assert_array_equal(r_ws, r)
+    np.testing.assert_array_equal(S2, S)
+    np.testing.assert_array_equal(pw_ws, pw7)
     i_in = n - sa.strip_b.size * sa.infl_b.size
     assert not np.any(r_p[:i_in])  # the energies-only mode skips the generalized forces
 

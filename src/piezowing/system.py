@@ -516,8 +516,20 @@ def _powers_into(x, v, a, Hd, Fe, sa, pw):
     pw[6] = p_src
 
 
+@njit(cache=True, no_cpython_wrapper=True, no_cfunc_wrapper=True)
+def evaluation_workspace(ne):
+    """Kinematics arrays (H, Hd, Hdd, Es, Ap) for :func:`evaluate` (the root rates must stay zero)."""
+    return (np.zeros((3 * ne, 4, 3)), np.zeros((3 * ne, 4, 3)), np.zeros((3 * ne, 4, 3)),
+            np.zeros((ne, 2, 4, 4)), np.zeros((ne, 3, 4, 4)))
+
+
+#: "no workspace": :func:`evaluate` allocates its own (Python callers)
+NO_WORKSPACE = (np.zeros((0, 4, 3)), np.zeros((0, 4, 3)), np.zeros((0, 4, 3)), np.zeros((0, 2, 4, 4)),
+                np.zeros((0, 3, 4, 4)))
+
+
 @njit(cache=True)
-def evaluate(x, v, a, t, lf, sa, S, j1, cx, cv, ca, xscale, skip_ext, pw):
+def evaluate(x, v, a, t, lf, sa, S, j1, cx, cv, ca, xscale, skip_ext, pw, ws):
     """The system's compiled evaluation: the residual and, on request, tangent columns and powers.
 
     Returns the residual ``r(X, V, A, t)`` with external loads (and prescribed voltages) scaled
@@ -534,6 +546,10 @@ def evaluate(x, v, a, t, lf, sa, S, j1, cx, cv, ca, xscale, skip_ext, pw):
     One kernel for the three: every compiled kernel that calls the kinematics re-optimizes all
     of their code when it is first compiled, so a tangent and an energy kernel of their own
     would cost seconds of first-run compile time each.
+
+    ``ws`` = (H, Hd, Hdd, Es, Ap): the kinematics arrays, reused across calls when sized for the
+    model (:func:`evaluation_workspace`; the step loops keep one), else allocated here
+    (:data:`NO_WORKSPACE`). Their contents are recomputed from the root on every call.
     """
     ne = sa.lengths.shape[0]
     ns = 4 * ne
@@ -548,11 +564,9 @@ def evaluate(x, v, a, t, lf, sa, S, j1, cx, cv, ca, xscale, skip_ext, pw):
         vp = v
         ap = a
     nopw = pw[:0]
-    H = np.zeros((3 * ne, 4, 3))
-    Hd = np.zeros((3 * ne, 4, 3))
-    Hdd = np.zeros((3 * ne, 4, 3))
-    Es = np.zeros((ne, 2, 4, 4))
-    Ap = np.zeros((ne, 3, 4, 4))
+    H, Hd, Hdd, Es, Ap = ws
+    if H.shape[0] != 3 * ne:
+        H, Hd, Hdd, Es, Ap = evaluation_workspace(ne)
     # passes: the unperturbed one (k = 0), the first-order states' columns (their coordinates
     # and rates do not enter the kinematics: nothing to recompute), then the strain columns from
     # the tip inwards, so that each pass recomputes the kinematics from its element on only and
@@ -591,8 +605,7 @@ def evaluate(x, v, a, t, lf, sa, S, j1, cx, cv, ca, xscale, skip_ext, pw):
             ap[j] = a[j] + ca * h
         rp = _residual_body(xp, vp, ap, t, lf, sa, pw if j < 0 else nopw, j1 < 0, e0, H, Hd, Hdd, Es, Ap)
         if j < 0:
-            for i in range(n):
-                r0[i] = rp[i]
+            r0 = rp  # each pass returns a new array
             continue
         xp[j] = x[j]
         vp[j] = v[j]
@@ -603,7 +616,7 @@ def evaluate(x, v, a, t, lf, sa, S, j1, cx, cv, ca, xscale, skip_ext, pw):
 
 
 @njit(cache=True, inline="always")
-def evaluate_residual(x, v, a, t, lf, sa, S0, e0):
+def evaluate_residual(x, v, a, t, lf, sa, S0, e0, ws):
     """:func:`evaluate` in its residual-only mode, for compiled callers.
 
     ``S0`` (0 x 0) and ``e0`` (length 0) are placeholder arrays the caller allocates once. The
@@ -612,15 +625,15 @@ def evaluate_residual(x, v, a, t, lf, sa, S0, e0):
     ``tests/test_compile_specializations.py``). Inlined: no kernel of its own.
     """
     n = x.shape[0]
-    return evaluate(x, v, a, t, lf, sa, S0, n - n, 0.0, 0.0, 0.0, e0, n < 0, e0)
+    return evaluate(x, v, a, t, lf, sa, S0, n - n, 0.0, 0.0, 0.0, e0, n < 0, e0, ws)
 
 
 @njit(cache=True, inline="always")
-def evaluate_energies(x, v, a, t, sa, S0, e0, pw):
+def evaluate_energies(x, v, a, t, sa, S0, e0, pw, ws):
     """:func:`evaluate` in its energies-only mode (see :func:`evaluate_residual`): ``pw`` gets
     (kinetic, strain, electric_stored, p_ext, p_damp, p_load, p_source) at (X, V, A)."""
     n = x.shape[0]
-    evaluate(x, v, a, t, 1.0, sa, S0, -1 - (n - n), 0.0, 0.0, 0.0, e0, n < 0, pw)
+    evaluate(x, v, a, t, 1.0, sa, S0, -1 - (n - n), 0.0, 0.0, 0.0, e0, n < 0, pw, ws)
 
 
 def residual(x, v, a, t, lf, sa):
@@ -630,7 +643,7 @@ def residual(x, v, a, t, lf, sa):
     :func:`evaluate` itself: a compiled wrapper would re-optimize the whole kinematics again.)
     """
     e = np.empty(0)
-    return evaluate(x, v, a, float(t), float(lf), sa, np.empty((0, 0)), 0, 0.0, 0.0, 0.0, e, False, e)
+    return evaluate(x, v, a, float(t), float(lf), sa, np.empty((0, 0)), 0, 0.0, 0.0, 0.0, e, False, e, NO_WORKSPACE)
 
 
 def powers(x, v, a, t, sa):
@@ -641,7 +654,7 @@ def powers(x, v, a, t, sa):
     pw = np.zeros(7)
     x = np.ascontiguousarray(x, dtype=float)
     evaluate(x, np.ascontiguousarray(v, dtype=float), np.ascontiguousarray(a, dtype=float), float(t), 1.0, sa,
-             np.empty((0, 0)), -1, 0.0, 0.0, 0.0, np.empty(0), False, pw)
+             np.empty((0, 0)), -1, 0.0, 0.0, 0.0, np.empty(0), False, pw, NO_WORKSPACE)
     return tuple(float(p) for p in pw)
 
 
@@ -651,7 +664,7 @@ def tangent_fd_into(S, j1, x, v, a, t, lf, cx, cv, ca, xscale, sa, skip_ext):
     One-sided differences of the residual (see :func:`evaluate`).
     """
     evaluate(x, v, a, float(t), float(lf), sa, S, int(j1), float(cx), float(cv), float(ca), xscale,
-             bool(skip_ext), np.empty(0))
+             bool(skip_ext), np.empty(0), NO_WORKSPACE)
 
 
 def tangent_fd(x, v, a, t, lf, cx, cv, ca, xscale, sa):
@@ -675,6 +688,7 @@ def tangent_central(x, v, a, t, lf, which, xscale, sa):
     S = np.zeros((n, n))
     S0 = np.empty((0, 0))
     e0 = np.empty(0)
+    ws = evaluation_workspace(sa.lengths.shape[0])
     for j in range(n):
         h = 1.0e-6 * max(abs(x[j]), xscale[j])
         xp = x.copy()
@@ -692,8 +706,8 @@ def tangent_central(x, v, a, t, lf, which, xscale, sa):
         else:
             ap[j] += h
             am[j] -= h
-        rp = evaluate_residual(xp, vp, ap, t, lf, sa, S0, e0)
-        rm = evaluate_residual(xm, vm, am, t, lf, sa, S0, e0)
+        rp = evaluate_residual(xp, vp, ap, t, lf, sa, S0, e0, ws)
+        rm = evaluate_residual(xm, vm, am, t, lf, sa, S0, e0, ws)
         for i in range(n):
             S[i, j] = (rp[i] - rm[i]) / (2.0 * h)
     return S

@@ -27,7 +27,7 @@ import numpy as np
 from numba import njit
 
 from ..beam.mass import strain_mass_into
-from ..system import evaluate, evaluate_energies, evaluate_residual
+from ..system import evaluate, evaluate_energies, evaluate_residual, evaluation_workspace
 
 
 @dataclass(frozen=True)
@@ -162,7 +162,7 @@ def broyden_pass(A, u, w, pending, r, s, g, wn, want_w):
 
 
 @njit(cache=True, inline="always")  # glue: inlined so its callees are optimized once, in march
-def _newton(x1, v1, a1, t1, cx, cv, Sinv, atol, rtol, vref, max_iter, contraction, broyden, sa):
+def _newton(x1, v1, a1, t1, cx, cv, Sinv, atol, rtol, vref, max_iter, contraction, broyden, sa, ws):
     """Modified Newton on A_{n+1} in place. Returns (converged, iterations, improved).
 
     ``improved``: the last iterate is at least 10x closer than the first (a retry may go on
@@ -191,7 +191,7 @@ def _newton(x1, v1, a1, t1, cx, cv, Sinv, atol, rtol, vref, max_iter, contractio
     improved = False
     its = max_iter
     for it in range(max_iter):
-        r = evaluate_residual(x1, v1, a1, t1, 1.0, sa, S0, e0)
+        r = evaluate_residual(x1, v1, a1, t1, 1.0, sa, S0, e0, ws)
         want_w = broyden and it > 0
         broyden_pass(Sinv, u, w, pending, r, s_old, g, wn, want_w)
         pending = n < 0
@@ -252,14 +252,14 @@ def _newton(x1, v1, a1, t1, cx, cv, Sinv, atol, rtol, vref, max_iter, contractio
 
 
 @njit(cache=True, inline="always")  # glue: inlined so its callees are optimized once, in march
-def _record(x, v, a, t, h, W, p_prev, sa, out_t, out_x, out_v, out_a, out_e, i_out, store, energy):
+def _record(x, v, a, t, h, W, p_prev, sa, out_t, out_x, out_v, out_a, out_e, i_out, store, energy, ws):
     """Accumulate the energy terms over the step (trapezoidal) and store the state if asked.
 
     Without ``energy`` the energy terms are not evaluated (zeros are stored).
     """
     pw = np.zeros(7)
     if energy:
-        evaluate_energies(x, v, a, t, sa, np.empty((0, 0)), np.empty(0), pw)
+        evaluate_energies(x, v, a, t, sa, np.empty((0, 0)), np.empty(0), pw, ws)
     T, U, Eel, pe, pd, pl, ps = pw[0], pw[1], pw[2], pw[3], pw[4], pw[5], pw[6]
     W[0] += 0.5 * h * (p_prev[0] + pe)
     W[1] += 0.5 * h * (p_prev[1] + pd)
@@ -624,7 +624,7 @@ def schur_solve_into(r, ns, LU, piv, Di, BDi, DiC, env_Di, env_DiC, g):
 
 @njit(cache=True, inline="always")  # glue: inlined so its callees are optimized once, in march
 def _newton_schur(x1, v1, a1, t1, cx, cv, ns, LU, piv, Di, BDi, DiC, env_Di, env_DiC, atol, rtol, vref, max_iter,
-                  contraction, sa):
+                  contraction, sa, ws):
     """Modified Newton on A_{n+1} in place with the Schur-complement solve of the step's tangent
     (see :func:`march`). Returns (converged, iterations, improved) as :func:`_newton`."""
     n = x1.shape[0]
@@ -637,7 +637,7 @@ def _newton_schur(x1, v1, a1, t1, cx, cv, ns, LU, piv, Di, BDi, DiC, env_Di, env
     improved = False
     its = max_iter
     for it in range(max_iter):
-        r = evaluate_residual(x1, v1, a1, t1, 1.0, sa, S0, e0)
+        r = evaluate_residual(x1, v1, a1, t1, 1.0, sa, S0, e0, ws)
         schur_solve_into(r, ns, LU, piv, Di, BDi, DiC, env_Di, env_DiC, g)
         err = 0.0
         for i in range(n):
@@ -712,6 +712,7 @@ def march(x, v, a, at, t, h, n_steps, out_every, am, af, beta, gamma, rtol, max_
     piv = np.empty(ns, dtype=np.int64)
     env_Di = np.zeros((n - ns, 2), dtype=np.int64)
     env_DiC = np.zeros((n - ns, 2), dtype=np.int64)
+    ws = evaluation_workspace(ns // 4)
     if flags[0] == 0:
         # n >= 0: a run-time True (a literal argument would compile another specialization)
         if not schur_parts(S, ns, Di, BDi, DiC, Zref, n >= 0):
@@ -753,7 +754,7 @@ def march(x, v, a, at, t, h, n_steps, out_every, am, af, beta, gamma, rtol, max_
             if need_refresh or attempt > 0:
                 # routine refresh and first retry: twist and bending columns; second retry: all
                 evaluate(x1, v1, a1, t1, 1.0, sa, S, ns if attempt < 2 else n, cx, cv, 1.0, xscale, attempt < 2,
-                         np.empty(0))
+                         np.empty(0), ws)
                 if not schur_parts(S, ns, Di, BDi, DiC, Zref, attempt == 2):
                     return 1, step, t, i_out, n_refresh, n_iter_total
                 strain_mass_into(x1[:ns], sa.lengths, sa.joints, sa.h_root, sa.mass_sec, Mref)
@@ -779,7 +780,7 @@ def march(x, v, a, at, t, h, n_steps, out_every, am, af, beta, gamma, rtol, max_
                     need_refresh = True  # not a failure yet: the retry refreshes the tangent
                     continue
             converged, it_used, improved = _newton_schur(x1, v1, a1, t1, cx, cv, ns, LU, piv, Di, BDi, DiC, env_Di,
-                                                         env_DiC, atol, rtol, vref, max_iter, contraction, sa)
+                                                         env_DiC, atol, rtol, vref, max_iter, contraction, sa, ws)
             n_iter_total += it_used
             if converged:
                 break
@@ -803,7 +804,7 @@ def march(x, v, a, at, t, h, n_steps, out_every, am, af, beta, gamma, rtol, max_
         if not finite:
             return 2, step + 1, t, i_out, n_refresh, n_iter_total
         i_out = _record(x, v, a, t, h, W, p_prev, sa, out_t, out_x, out_v, out_a, out_e, i_out,
-                        (step + 1) % out_every == 0, energy)
+                        (step + 1) % out_every == 0, energy, ws)
     return 0, n_steps, t, i_out, n_refresh, n_iter_total
 
 
@@ -853,6 +854,7 @@ def march_adaptive(x, v, a, at, t, h, t_stop, am, af, beta, gamma, rtol, max_ite
     S = np.zeros((n, n))
     Sinv = np.zeros((n, n))
     work = np.empty((n, n))
+    ws = evaluation_workspace(sa.lengths.shape[0])
     ce = abs(beta - 1.0 / 6.0)
     while t < t_stop - 1e-14 and i_out < out_t.shape[0] and steps < max_steps:
         h = min(h, t_stop - t, dt_max)
@@ -868,11 +870,11 @@ def march_adaptive(x, v, a, at, t, h, t_stop, am, af, beta, gamma, rtol, max_ite
         v1 = v + h * (1.0 - gamma) * at + h * gamma * at1
         if h_tan != h:
             # n < 0: a runtime False (a literal argument would compile a second specialization)
-            evaluate(x1, v1, a1, t1, 1.0, sa, S, n, cx, cv, 1.0, xscale, n < 0, np.empty(0))
+            evaluate(x1, v1, a1, t1, 1.0, sa, S, n, cx, cv, 1.0, xscale, n < 0, np.empty(0), ws)
             if not inverse_into(S, Sinv, work):
                 return 1, steps, t, i_out, h, n_rej, n_iter_total
             h_tan = h
-        converged, its, _ = _newton(x1, v1, a1, t1, cx, cv, Sinv, atol, rtol, vref, max_iter, contraction, broyden, sa)
+        converged, its, _ = _newton(x1, v1, a1, t1, cx, cv, Sinv, atol, rtol, vref, max_iter, contraction, broyden, sa, ws)
         n_iter_total += its
         if not converged:
             n_rej += 1
@@ -904,6 +906,6 @@ def march_adaptive(x, v, a, at, t, h, t_stop, am, af, beta, gamma, rtol, max_ite
             if not math.isfinite(x[i]) or not math.isfinite(v[i]):
                 return 2, steps, t, i_out, h, n_rej, n_iter_total
         # e_rtol > 0 (validated): a run-time True, a literal would compile another specialization
-        i_out = _record(x, v, a, t, h, W, p_prev, sa, out_t, out_x, out_v, out_a, out_e, i_out, True, e_rtol > 0.0)
+        i_out = _record(x, v, a, t, h, W, p_prev, sa, out_t, out_x, out_v, out_a, out_e, i_out, True, e_rtol > 0.0, ws)
         h = max(dt_min, min(dt_max, h * fac))
     return 0, steps, t, i_out, h, n_rej, n_iter_total
