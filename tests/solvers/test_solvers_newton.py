@@ -268,3 +268,26 @@ def test_block_diagonal_inverse(coupled):
         assert Di[0, 3] == 0.0 and Di[3, 0] == 0.0  # exact zeros outside the blocks
     D[4, :] = 0.0  # a singular block is reported
     assert not inv(D)[0]
+
+
+def test_error_feedback_predictor(kicked, runs):
+    """The default predictor (previous acceleration + 0.75 x the previous step's predictor
+    error) against the constant-acceleration one on the kicked motion: the same solution
+    within the Newton tolerance, fewer iterations."""
+    sa, x0, v0 = kicked
+    const = simulate(sa, x0, v0, 0.5, GeneralizedAlpha(1e-3, 0.9),
+                     NewtonSettings(rtol=1e-6, predictor="constant_acceleration"), output_every=10)
+    fb = runs["mass"]  # the defaults: error feedback
+    assert NewtonSettings().predictor == "error_feedback"
+    assert const.complete and fb.complete
+    scale = np.abs(const.x[:, :40]).max()
+    # different iteration paths, each converged to rtol 1e-6: as test_mass_update_keeps_the_solution
+    assert np.abs(fb.x[:, :40] - const.x[:, :40]).max() < 1e-4 * scale
+    assert fb.newton_iterations < const.newton_iterations, (fb.newton_iterations, const.newton_iterations)
+
+
+def test_predictor_feedback_is_validated():
+    with pytest.raises(ValueError, match="predictor_feedback"):
+        NewtonSettings(predictor_feedback=1.0)
+    with pytest.raises(ValueError, match="predictor"):
+        NewtonSettings(predictor="quadratic")

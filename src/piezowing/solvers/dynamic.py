@@ -127,7 +127,9 @@ def simulate(sa: SystemArrays, x0: np.ndarray, v0: np.ndarray, t_end_s: float,
         Zref = np.zeros((ns, ns))
         Mref = np.zeros((ns, ns))
         flags = np.zeros(1, dtype=np.int64)
-        a_hist = a.copy()  # accelerations of the previous step (for the extrapolated predictor)
+        # the extrapolated predictor's previous accelerations; the error-feedback predictor's last
+        # predictor error (none before the first step)
+        a_hist = np.zeros(n) if newton.predictor == "error_feedback" else a.copy()
         i_out = 1
         t = t0_s
         done = 0
@@ -152,7 +154,7 @@ def simulate(sa: SystemArrays, x0: np.ndarray, v0: np.ndarray, t_end_s: float,
                     x, v, a, at, t, h, m, output_every, am, af, beta, gamma, newton.rtol, newton.max_iter,
                     newton.contraction, newton.refresh_after, newton.mass_update_after, atol, xs, S, Di, BDi, DiC,
                     Zref, Mref, flags, W, p_prev, sa, out_t, out_x, out_v, out_a, out_e, i_out, blocks,
-                    PREDICTORS[newton.predictor], a_hist, bool(energy))
+                    PREDICTORS[newton.predictor], newton.predictor_feedback, a_hist, bool(energy))
                 done += k
                 n_ref += nr
                 n_it += ni

@@ -64,7 +64,7 @@ class GeneralizedAlpha:
 
 #: predictor of the step's accelerations: the last value, the value keeping V constant, or the
 #: linear extrapolation of the last two steps (default: smooth motions converge in fewer iterations)
-PREDICTORS = {"constant_acceleration": 0, "constant_velocity": 1, "extrapolated": 2}
+PREDICTORS = {"constant_acceleration": 0, "constant_velocity": 1, "extrapolated": 2, "error_feedback": 3}
 
 
 @dataclass(frozen=True)
@@ -99,7 +99,14 @@ class NewtonSettings:
     # against 175-186), and rarely on gentle motions (2 iterations per step), where it would cost
     # ~25 us per step for nothing
     mass_update_after: int = 2
-    predictor: str = "constant_acceleration"
+    # predictor of a step's acceleration (fixed steps): "error_feedback" is the previous
+    # acceleration plus ``predictor_feedback`` times the previous step's predictor error
+    # (a_pred = a_n + theta (a_n - a_pred,n)); on the 1.5 s limit-cycle window theta 0 / 0.25 /
+    # 0.5 / 0.75 / 1.0: 5.55 / 5.37 / 5.29 / 5.21 / 5.42 iterations per step (plain linear
+    # extrapolation a_n + 0.75 (a_n - a_(n-1)): 5.27 but 0.043 instead of 0.001 refreshes per step);
+    # the seed wing's tip-sine and gust runs: 2.00 -> 1.86 and 2.13 -> 2.03 iterations per step
+    predictor: str = "error_feedback"
+    predictor_feedback: float = 0.75
     broyden: bool = True
 
     def __post_init__(self):
@@ -111,6 +118,8 @@ class NewtonSettings:
             raise ValueError(f"NewtonSettings.predictor must be one of {sorted(PREDICTORS)}")
         if self.max_iter < 1:
             raise ValueError("NewtonSettings.max_iter must be >= 1")
+        if not (0.0 <= self.predictor_feedback < 1.0):
+            raise ValueError(f"NewtonSettings.predictor_feedback must be in [0, 1), got {self.predictor_feedback!r}")
         for name in ("refresh_after", "mass_update_after"):
             if getattr(self, name) < 0:
                 raise ValueError(f"NewtonSettings.{name} must be >= 0, got {getattr(self, name)!r}")
@@ -671,7 +680,7 @@ def _newton_schur(x1, v1, a1, t1, cx, cv, ns, LU, piv, Di, BDi, DiC, env_Di, env
 @njit(cache=True)
 def march(x, v, a, at, t, h, n_steps, out_every, am, af, beta, gamma, rtol, max_iter, contraction,
           refresh_after, mass_after, atol, xscale, S, Di, BDi, DiC, Zref, Mref, flags, W, p_prev, sa, out_t, out_x,
-          out_v, out_a, out_e, i_out, block_start, predictor, a_hist, energy):
+          out_v, out_a, out_e, i_out, block_start, predictor, theta, a_hist, energy):
     """Advance ``n_steps`` steps in place. Returns (status, steps_done, t, i_out, n_refresh, n_iter).
 
     status: 0 ok, 1 Newton failed, 2 non-finite state. Without ``energy`` the energy terms are not
@@ -731,7 +740,10 @@ def march(x, v, a, at, t, h, n_steps, out_every, am, af, beta, gamma, rtol, max_
         # predictor (explicit loops rather than array expressions: each of those is a compiled
         # kernel of its own, seconds of first-run compile time in all)
         for i in range(n):
-            if predictor == 2:
+            if predictor == 3:
+                # error feedback: a_hist holds the last step's predictor error
+                a1[i] = a[i] + theta * a_hist[i]
+            elif predictor == 2:
                 # linear extrapolation of the accelerations from the last two steps (smooth motions)
                 a1[i] = 2.0 * a[i] - a_hist[i]
             elif predictor == 1:
@@ -794,7 +806,7 @@ def march(x, v, a, at, t, h, n_steps, out_every, am, af, beta, gamma, rtol, max_
         finite = True
         for i in range(n):
             at[i] = ((1.0 - af) * a1[i] + af * a[i] - am * at[i]) / (1.0 - am)
-            a_hist[i] = a[i]
+            a_hist[i] = a1[i] - a_pred[i] if predictor == 3 else a[i]
             x[i] = x1[i]
             v[i] = v1[i]
             a[i] = a1[i]
