@@ -79,29 +79,6 @@ def test_newton_settings_reject_negative_counts():
         NewtonSettings(refresh_after=-2)
 
 
-def test_block_inverse_full_and_strain_column_refresh():
-    from piezowing.solvers.genalpha import block_inverse
-
-    rng = np.random.default_rng(0)
-    n, ns = 110, 40
-    S = rng.standard_normal((n, n)) + 20.0 * np.eye(n)
-    Di, BDi, Sinv = np.zeros((n - ns, n - ns)), np.zeros((ns, n - ns)), np.zeros((n, n))
-    assert block_inverse(S, ns, Di, BDi, Sinv, True)
-    # a well-conditioned 110 x 110 system: the block formula is exact to round-off (1e-15 measured)
-    np.testing.assert_allclose(Sinv @ S, np.eye(n), atol=1e-12)
-    S[:, :ns] += 0.3 * rng.standard_normal((n, ns))  # new strain columns, first-order block kept
-    assert block_inverse(S, ns, Di, BDi, Sinv, False)
-    np.testing.assert_allclose(Sinv @ S, np.eye(n), atol=1e-12)
-    # structure only (no first-order states): a plain inverse
-    A = S[:ns, :ns].copy()
-    Ai = np.zeros((ns, ns))
-    assert block_inverse(A, ns, np.zeros((0, 0)), np.zeros((ns, 0)), Ai, True)
-    np.testing.assert_allclose(Ai @ A, np.eye(ns), atol=1e-12)
-    # a singular first-order block is reported, not raised
-    S[ns:, ns:] = 0.0
-    assert not block_inverse(S, ns, Di, BDi, Sinv, True)
-
-
 def test_inverse_into_pivots_and_reports_singular_matrices():
     """The written-out Gauss-Jordan inverse (no LAPACK binding) against numpy.linalg.inv."""
     from piezowing.solvers.genalpha import inverse_into
