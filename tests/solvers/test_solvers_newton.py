@@ -43,7 +43,7 @@ def test_mass_update_keeps_the_solution(runs):
     assert plain.complete and upd.complete
     assert np.abs(plain.x[:, 1:40:4]).max() > 0.05  # the motion is large (twist strain, 1/m)
     # both converge every step to rtol = 1e-6 on the rates; the different iteration paths leave
-    # differences of that order, which this violent motion grows over 500 steps to 1.7e-5 of the
+    # differences of that order, which this violent motion grows over 500 steps to 3.2e-5 of the
     # strain range (measured); 1e-4 bounds it with margin
     scale = np.abs(plain.x[:, :40]).max()
     assert np.abs(upd.x[:, :40] - plain.x[:, :40]).max() < 1e-4 * scale
@@ -53,7 +53,7 @@ def test_mass_update_keeps_the_solution(runs):
 
 def test_mass_update_saves_tangent_refreshes(runs):
     plain, upd = runs["plain"], runs["mass"]
-    # measured 180 -> 15 refreshes and 3014 -> 2746 iterations in 500 steps; a refresh costs ~30
+    # measured 185 -> 3 refreshes and 2923 -> 2555 iterations in 500 steps; a refresh costs ~30
     # residuals and the mass update none, so both must fall
     assert upd.tangent_refreshes < 0.3 * plain.tangent_refreshes, (upd.tangent_refreshes, plain.tangent_refreshes)
     assert upd.newton_iterations < plain.newton_iterations

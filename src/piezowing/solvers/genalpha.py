@@ -717,11 +717,14 @@ def march(x, v, a, at, t, h, n_steps, out_every, am, af, beta, gamma, rtol, max_
                     return 1, step, t, i_out, n_refresh, n_iter_total
             elif mass_due:
                 # the stored tangent with its mass block moved to the predicted configuration,
-                # factored for this step and the next ones
-                strain_mass_into(x1[:ns], sa.lengths, sa.joints, sa.h_root, sa.mass_sec, Mnow)
+                # factored for this step and the next ones (mass_after >= max_iter: never moved,
+                # the stored tangent as it is)
+                moved = mass_after < max_iter
+                if moved:
+                    strain_mass_into(x1[:ns], sa.lengths, sa.joints, sa.h_root, sa.mass_sec, Mnow)
                 for i in range(ns):
                     for j in range(ns):
-                        LU[i, j] = Zref[i, j] + Mnow[i, j] - Mref[i, j]
+                        LU[i, j] = Zref[i, j] + Mnow[i, j] - Mref[i, j] if moved else Zref[i, j]
                 mass_due = False
                 if not lu_factor_into(LU, piv):
                     need_refresh = True  # not a failure yet: the retry refreshes the tangent
