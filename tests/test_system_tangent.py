@@ -16,7 +16,7 @@ from piezowing.build import build_model
 from piezowing.solvers.common import block_scales
 from piezowing.solvers.genalpha import GeneralizedAlpha
 from piezowing.solvers.static import solve_static
-from piezowing.system import NO_WORKSPACE, mass_columns, residual, sizes, tangent_central, tangent_fd, tangent_fd_into
+from piezowing.system import NO_WORKSPACE, evaluation_workspace, mass_columns, residual, sizes, tangent_central, tangent_fd, tangent_fd_into
 
 
 @pytest.fixture(scope="module")
@@ -108,8 +108,7 @@ def test_evaluate_modes_agree(lco_state):
     # a reused workspace (as the step loops keep one) holds another state's kinematics: every
     # call recomputes it from the root, so the results are bit-identical to fresh arrays
     ne = sa.lengths.size
-    ws = (np.zeros((3 * ne, 4, 3)), np.zeros((3 * ne, 4, 3)), np.zeros((3 * ne, 4, 3)), np.zeros((ne, 2, 4, 4)),
-          np.zeros((ne, 3, 4, 4)))
+    ws = evaluation_workspace(ne)
     S2 = np.zeros((n, n))
     evaluate(1.1 * x, 0.9 * v, a, 0.0, 1.0, sa, S2, n, cx, cv, 1.0, xs, False, np.zeros(7), ws)
     pw_ws = np.zeros(7)

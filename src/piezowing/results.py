@@ -10,7 +10,7 @@ import xarray as xr
 from . import __version__
 from .beam.kinematics import forward_into
 from .build import unique_nodes
-from .system import PORT_PRESCRIBED
+from .system import PORT_PRESCRIBED, evaluation_workspace
 
 COMPONENTS = ["eps_x", "kappa_x", "kappa_y", "kappa_z"]
 STRAIN_UNITS = "eps_x: 1, kappa_x/kappa_y/kappa_z: 1/m"
@@ -29,11 +29,7 @@ def _node_history(X, V, ns, lengths, joints, h_root, idx):
     vel = np.zeros((nt, idx.shape[0], 3))
     frames = np.zeros((nt, idx.shape[0], 3, 3))
     z = np.zeros(ns)
-    H = np.zeros((3 * ne, 4, 3))
-    Hd = np.zeros((3 * ne, 4, 3))
-    Hdd = np.zeros((3 * ne, 4, 3))
-    Es = np.zeros((ne, 2, 4, 4))
-    Ap = np.zeros((ne, 3, 4, 4))
+    H, Hd, Hdd, Es, Ap = evaluation_workspace(ne)
     for k in range(nt):
         forward_into(0, np.ascontiguousarray(X[k, :ns], dtype=float), np.ascontiguousarray(V[k, :ns], dtype=float),
                      z, lengths, joints, h_root, H, Hd, Hdd, Es, Ap)

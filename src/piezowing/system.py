@@ -516,9 +516,10 @@ def _powers_into(x, v, a, Hd, Fe, sa, pw):
     pw[6] = p_src
 
 
-@njit(cache=True, no_cpython_wrapper=True, no_cfunc_wrapper=True)
+@njit(cache=True)
 def evaluation_workspace(ne):
-    """Kinematics arrays (H, Hd, Hdd, Es, Ap) for :func:`evaluate` (the root rates must stay zero)."""
+    """Kinematics arrays (H, Hd, Hdd, Es, Ap) for :func:`evaluate` and
+    :func:`~piezowing.beam.kinematics.forward_into` (the root rates must stay zero)."""
     return (np.zeros((3 * ne, 4, 3)), np.zeros((3 * ne, 4, 3)), np.zeros((3 * ne, 4, 3)),
             np.zeros((ne, 2, 4, 4)), np.zeros((ne, 3, 4, 4)))
 

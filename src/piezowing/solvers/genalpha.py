@@ -170,6 +170,37 @@ def broyden_pass(A, u, w, pending, r, s, g, wn, want_w):
         g[i] = acc
 
 
+@njit(cache=True, inline="always")  # glue: inlined into both Newton loops
+def _apply_increment(g, x1, v1, a1, cx, cv, atol, rtol, vref, s):
+    """A Newton update ``dA = -g`` (X and V follow by the integrator's coefficients), stored in
+    ``s``; returns the weighted RMS of the rate increment ``cv dA`` (the convergence measure)."""
+    n = g.shape[0]
+    err = 0.0
+    for i in range(n):
+        da = -g[i]
+        s[i] = da
+        a1[i] += da
+        x1[i] += cx * da
+        v1[i] += cv * da
+        e_i = cv * da / (atol[i] + rtol * max(abs(v1[i]), vref[i]))
+        err += e_i * e_i
+    return math.sqrt(err / n)
+
+
+@njit(cache=True, inline="always")  # glue: inlined into both Newton loops
+def _newton_verdict(it, err, prev_err, err0, contraction):
+    """(stop, converged, improved) after iteration ``it``: stop when converged (``err <= 1``),
+    non-finite, or contracting by less than ``contraction`` from the third iteration on;
+    ``improved``: the iterate is at least 10x closer than the first."""
+    if not math.isfinite(err):
+        return True, False, False
+    if err <= 1.0:
+        return True, True, True
+    if it > 1 and err > contraction * prev_err:
+        return True, False, err < 0.1 * err0
+    return False, False, False
+
+
 @njit(cache=True, inline="always")  # glue: inlined so its callees are optimized once, in march
 def _newton(x1, v1, a1, t1, cx, cv, Sinv, atol, rtol, vref, max_iter, contraction, broyden, sa, ws):
     """Modified Newton on A_{n+1} in place. Returns (converged, iterations, improved).
@@ -228,28 +259,11 @@ def _newton(x1, v1, a1, t1, cx, cv, Sinv, atol, rtol, vref, max_iter, contractio
                 f = 1.0 - wr / den
                 for i in range(n):
                     g[i] *= f
-        err = 0.0
-        for i in range(n):
-            da = -g[i]
-            s_old[i] = da
-            a1[i] += da
-            x1[i] += cx * da
-            v1[i] += cv * da
-            e_i = cv * da / (atol[i] + rtol * max(abs(v1[i]), vref[i]))
-            err += e_i * e_i
-        err = math.sqrt(err / n)
-        if not math.isfinite(err):
-            its = it + 1
-            break
-        if err <= 1.0:
-            converged = True
-            improved = True
-            its = it + 1
-            break
+        err = _apply_increment(g, x1, v1, a1, cx, cv, atol, rtol, vref, s_old)
         if it == 0:
             err0 = err
-        if it > 1 and err > contraction * prev_err:
-            improved = err < 0.1 * err0
+        stop, converged, improved = _newton_verdict(it, err, prev_err, err0, contraction)
+        if stop:
             its = it + 1
             break
         prev_err = err
@@ -583,27 +597,12 @@ def _newton_schur(x1, v1, a1, t1, cx, cv, ns, LU, piv, Di, BDi, DiC, env_Di, env
     for it in range(max_iter):
         r = evaluate_residual(x1, v1, a1, t1, 1.0, sa, S0, e0, ws)
         schur_solve_into(r, ns, LU, piv, Di, BDi, DiC, env_Di, env_DiC, g)
-        err = 0.0
-        for i in range(n):
-            da = -g[i]
-            a1[i] += da
-            x1[i] += cx * da
-            v1[i] += cv * da
-            e_i = cv * da / (atol[i] + rtol * max(abs(v1[i]), vref[i]))
-            err += e_i * e_i
-        err = math.sqrt(err / n)
-        if not math.isfinite(err):
-            its = it + 1
-            break
-        if err <= 1.0:
-            converged = True
-            improved = True
-            its = it + 1
-            break
+        # the increment overwrites g (the next iteration solves into it again)
+        err = _apply_increment(g, x1, v1, a1, cx, cv, atol, rtol, vref, g)
         if it == 0:
             err0 = err
-        if it > 1 and err > contraction * prev_err:
-            improved = err < 0.1 * err0
+        stop, converged, improved = _newton_verdict(it, err, prev_err, err0, contraction)
+        if stop:
             its = it + 1
             break
         prev_err = err
