@@ -30,7 +30,7 @@ import math
 from typing import NamedTuple
 
 import numpy as np
-from numba import njit
+from numba import njit, types
 
 from .beam.kinematics import adjoint, forward, forward_into, inertial_forces
 
@@ -617,8 +617,12 @@ def evaluate(x, v, a, t, lf, sa, S, j1, cx, cv, ca, xscale, skip_ext, pw, ws):
 
 
 @njit(cache=True, inline="always")
-def evaluate_residual(x, v, a, t, lf, sa, S0, e0, ws):
-    """:func:`evaluate` in its residual-only mode, for compiled callers.
+def evaluate_residual(ev, x, v, a, t, lf, sa, S0, e0, ws):
+    """:func:`evaluate` (passed as ``ev``) in its residual-only mode, for compiled callers.
+
+    ``ev`` is :func:`evaluate` itself, or a first-class function of its signature
+    (:func:`evaluate_function_type`) through which the fixed-step loop calls it without holding
+    a copy of its code (see :func:`piezowing.solvers.genalpha.march`).
 
     ``S0`` (0 x 0) and ``e0`` (length 0) are placeholder arrays the caller allocates once. The
     mode arguments are formed at run time here: literal constants passed from compiled code
@@ -626,15 +630,27 @@ def evaluate_residual(x, v, a, t, lf, sa, S0, e0, ws):
     ``tests/test_compile_specializations.py``). Inlined: no kernel of its own.
     """
     n = x.shape[0]
-    return evaluate(x, v, a, t, lf, sa, S0, n - n, 0.0, 0.0, 0.0, e0, n < 0, e0, ws)
+    return ev(x, v, a, t, lf, sa, S0, n - n, 0.0, 0.0, 0.0, e0, n < 0, e0, ws)
 
 
 @njit(cache=True, inline="always")
-def evaluate_energies(x, v, a, t, sa, S0, e0, pw, ws):
+def evaluate_energies(ev, x, v, a, t, sa, S0, e0, pw, ws):
     """:func:`evaluate` in its energies-only mode (see :func:`evaluate_residual`): ``pw`` gets
     (kinetic, strain, electric_stored, p_ext, p_damp, p_load, p_source) at (X, V, A)."""
     n = x.shape[0]
-    evaluate(x, v, a, t, 1.0, sa, S0, -1 - (n - n), 0.0, 0.0, 0.0, e0, n < 0, pw, ws)
+    ev(x, v, a, t, 1.0, sa, S0, -1 - (n - n), 0.0, 0.0, 0.0, e0, n < 0, pw, ws)
+
+
+def evaluate_function_type(sa_type):
+    """The Numba first-class function type of :func:`evaluate` for a model whose
+    :class:`SystemArrays` have the Numba type ``sa_type``: compiled callers that receive
+    ``evaluate`` as an argument of this type call its compiled code through a pointer instead of
+    linking (and re-optimizing) a copy of it and of the whole kinematics into their own code."""
+    f8 = types.float64
+    v1 = types.float64[::1]
+    ws = types.Tuple((types.float64[:, :, ::1],) * 3 + (types.float64[:, :, :, ::1],) * 2)
+    return types.FunctionType(v1(v1, v1, v1, f8, f8, sa_type, types.float64[:, ::1], types.int64, f8, f8, f8, v1,
+                                 types.boolean, v1, ws))
 
 
 def residual(x, v, a, t, lf, sa):
@@ -707,8 +723,8 @@ def tangent_central(x, v, a, t, lf, which, xscale, sa):
         else:
             ap[j] += h
             am[j] -= h
-        rp = evaluate_residual(xp, vp, ap, t, lf, sa, S0, e0, ws)
-        rm = evaluate_residual(xm, vm, am, t, lf, sa, S0, e0, ws)
+        rp = evaluate_residual(evaluate, xp, vp, ap, t, lf, sa, S0, e0, ws)
+        rm = evaluate_residual(evaluate, xm, vm, am, t, lf, sa, S0, e0, ws)
         for i in range(n):
             S[i, j] = (rp[i] - rm[i]) / (2.0 * h)
     return S

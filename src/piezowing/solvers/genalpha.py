@@ -23,11 +23,12 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import numba
 import numpy as np
 from numba import njit
 
 from ..beam.mass import strain_mass_into
-from ..system import evaluate, evaluate_energies, evaluate_residual, evaluation_workspace
+from ..system import evaluate, evaluate_energies, evaluate_function_type, evaluate_residual, evaluation_workspace
 
 
 @dataclass(frozen=True)
@@ -231,7 +232,7 @@ def _newton(x1, v1, a1, t1, cx, cv, Sinv, atol, rtol, vref, max_iter, contractio
     improved = False
     its = max_iter
     for it in range(max_iter):
-        r = evaluate_residual(x1, v1, a1, t1, 1.0, sa, S0, e0, ws)
+        r = evaluate_residual(evaluate, x1, v1, a1, t1, 1.0, sa, S0, e0, ws)
         want_w = broyden and it > 0
         broyden_pass(Sinv, u, w, pending, r, s_old, g, wn, want_w)
         pending = n < 0
@@ -275,14 +276,14 @@ def _newton(x1, v1, a1, t1, cx, cv, Sinv, atol, rtol, vref, max_iter, contractio
 
 
 @njit(cache=True, inline="always")  # glue: inlined so its callees are optimized once, in march
-def _record(x, v, a, t, h, W, p_prev, sa, out_t, out_x, out_v, out_a, out_e, i_out, store, energy, ws):
+def _record(ev, x, v, a, t, h, W, p_prev, sa, out_t, out_x, out_v, out_a, out_e, i_out, store, energy, ws):
     """Accumulate the energy terms over the step (trapezoidal) and store the state if asked.
 
     Without ``energy`` the energy terms are not evaluated (zeros are stored).
     """
     pw = np.zeros(7)
     if energy:
-        evaluate_energies(x, v, a, t, sa, np.empty((0, 0)), np.empty(0), pw, ws)
+        evaluate_energies(ev, x, v, a, t, sa, np.empty((0, 0)), np.empty(0), pw, ws)
     T, U, Eel, pe, pd, pl, ps = pw[0], pw[1], pw[2], pw[3], pw[4], pw[5], pw[6]
     W[0] += 0.5 * h * (p_prev[0] + pe)
     W[1] += 0.5 * h * (p_prev[1] + pd)
@@ -581,7 +582,7 @@ def schur_solve_into(r, ns, LU, piv, Di, BDi, DiC, env_Di, env_DiC, g):
 
 
 @njit(cache=True, inline="always")  # glue: inlined so its callees are optimized once, in march
-def _newton_schur(x1, v1, a1, t1, cx, cv, ns, LU, piv, Di, BDi, DiC, env_Di, env_DiC, atol, rtol, vref, max_iter,
+def _newton_schur(ev, x1, v1, a1, t1, cx, cv, ns, LU, piv, Di, BDi, DiC, env_Di, env_DiC, atol, rtol, vref, max_iter,
                   contraction, sa, ws):
     """Modified Newton on A_{n+1} in place with the Schur-complement solve of the step's tangent
     (see :func:`march`). Returns (converged, iterations, improved) as :func:`_newton`."""
@@ -595,7 +596,7 @@ def _newton_schur(x1, v1, a1, t1, cx, cv, ns, LU, piv, Di, BDi, DiC, env_Di, env
     improved = False
     its = max_iter
     for it in range(max_iter):
-        r = evaluate_residual(x1, v1, a1, t1, 1.0, sa, S0, e0, ws)
+        r = evaluate_residual(ev, x1, v1, a1, t1, 1.0, sa, S0, e0, ws)
         schur_solve_into(r, ns, LU, piv, Di, BDi, DiC, env_Di, env_DiC, g)
         # the increment overwrites g (the next iteration solves into it again)
         err = _apply_increment(g, x1, v1, a1, cx, cv, atol, rtol, vref, g)
@@ -611,8 +612,7 @@ def _newton_schur(x1, v1, a1, t1, cx, cv, ns, LU, piv, Di, BDi, DiC, env_Di, env
     return converged, its, improved
 
 
-@njit(cache=True)
-def march(x, v, a, at, t, h, n_steps, out_every, am, af, beta, gamma, rtol, max_iter, contraction,
+def _march(ev, x, v, a, at, t, h, n_steps, out_every, am, af, beta, gamma, rtol, max_iter, contraction,
           refresh_after, mass_after, atol, xscale, S, Di, BDi, DiC, Zref, Mref, flags, W, p_prev, sa, out_t, out_x,
           out_v, out_a, out_e, i_out, block_start, predictor, theta, a_hist, energy):
     """Advance ``n_steps`` steps in place. Returns (status, steps_done, t, i_out, n_refresh, n_iter).
@@ -699,8 +699,8 @@ def march(x, v, a, at, t, h, n_steps, out_every, am, af, beta, gamma, rtol, max_
                 v1[i] = v[i] + h * (1.0 - gamma) * at[i] + h * gamma * at1
             if need_refresh or attempt > 0:
                 # routine refresh and first retry: twist and bending columns; second retry: all
-                evaluate(x1, v1, a1, t1, 1.0, sa, S, ns if attempt < 2 else n, cx, cv, 1.0, xscale, attempt < 2,
-                         np.empty(0), ws)
+                ev(x1, v1, a1, t1, 1.0, sa, S, ns if attempt < 2 else n, cx, cv, 1.0, xscale, attempt < 2,
+                   np.empty(0), ws)
                 if not schur_parts(S, ns, Di, BDi, DiC, Zref, attempt == 2):
                     return 1, step, t, i_out, n_refresh, n_iter_total
                 strain_mass_into(x1[:ns], sa.lengths, sa.joints, sa.h_root, sa.mass_sec, Mref)
@@ -728,7 +728,7 @@ def march(x, v, a, at, t, h, n_steps, out_every, am, af, beta, gamma, rtol, max_
                 if not lu_factor_into(LU, piv):
                     need_refresh = True  # not a failure yet: the retry refreshes the tangent
                     continue
-            converged, it_used, improved = _newton_schur(x1, v1, a1, t1, cx, cv, ns, LU, piv, Di, BDi, DiC, env_Di,
+            converged, it_used, improved = _newton_schur(ev, x1, v1, a1, t1, cx, cv, ns, LU, piv, Di, BDi, DiC, env_Di,
                                                          env_DiC, atol, rtol, vref, max_iter, contraction, sa, ws)
             n_iter_total += it_used
             if converged:
@@ -752,9 +752,33 @@ def march(x, v, a, at, t, h, n_steps, out_every, am, af, beta, gamma, rtol, max_
         t = t1
         if not finite:
             return 2, step + 1, t, i_out, n_refresh, n_iter_total
-        i_out = _record(x, v, a, t, h, W, p_prev, sa, out_t, out_x, out_v, out_a, out_e, i_out,
+        i_out = _record(ev, x, v, a, t, h, W, p_prev, sa, out_t, out_x, out_v, out_a, out_e, i_out,
                         (step + 1) % out_every == 0, energy, ws)
     return 0, n_steps, t, i_out, n_refresh, n_iter_total
+
+
+#: compiled fixed-step loops by argument types (one in practice: the types follow from the model)
+_MARCH_KERNELS: dict = {}
+
+
+def march(*args):
+    """The compiled fixed-step loop :func:`_march` on ``args`` (its arguments after ``ev``).
+
+    The loop receives :func:`~piezowing.system.evaluate` as a first-class function
+    (:func:`~piezowing.system.evaluate_function_type`) and calls its compiled code through a
+    pointer: the loop's compiled code then holds no copy of the evaluation kernel and the
+    kinematics, which Numba would otherwise link in, optimize and generate again (~1 s of the
+    first start-up, docs/performance.md). The loop is compiled once per argument types, with an
+    explicit signature (a dispatcher that types its arguments itself would link ``evaluate``
+    in), and cached on disk like the other kernels.
+    """
+    key = tuple(numba.typeof(arg) for arg in args)
+    kernel = _MARCH_KERNELS.get(key)
+    if kernel is None:
+        sa_type = key[28]
+        kernel = njit((evaluate_function_type(sa_type),) + key, cache=True, no_cfunc_wrapper=True)(_march)
+        _MARCH_KERNELS[key] = kernel
+    return kernel(evaluate, *args)
 
 
 @dataclass(frozen=True)
@@ -855,6 +879,7 @@ def march_adaptive(x, v, a, at, t, h, t_stop, am, af, beta, gamma, rtol, max_ite
             if not math.isfinite(x[i]) or not math.isfinite(v[i]):
                 return 2, steps, t, i_out, h, n_rej, n_iter_total
         # e_rtol > 0 (validated): a run-time True, a literal would compile another specialization
-        i_out = _record(x, v, a, t, h, W, p_prev, sa, out_t, out_x, out_v, out_a, out_e, i_out, True, e_rtol > 0.0, ws)
+        i_out = _record(evaluate, x, v, a, t, h, W, p_prev, sa, out_t, out_x, out_v, out_a, out_e, i_out, True,
+                        e_rtol > 0.0, ws)
         h = max(dt_min, min(dt_max, h * fac))
     return 0, steps, t, i_out, h, n_rej, n_iter_total
