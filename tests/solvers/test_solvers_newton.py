@@ -268,3 +268,42 @@ def test_predictor_feedback_is_validated():
         NewtonSettings(predictor_feedback=1.0)
     with pytest.raises(ValueError, match="predictor"):
         NewtonSettings(predictor="quadratic")
+
+
+@pytest.fixture(scope="module")
+def cycle_runs(kicked):
+    """3 s of the seed wing's limit cycle from a small bending kick (the benchmark's start), the
+    stored tangent replaced (blend 1) or blended (the default 0.5) at routine refreshes."""
+    sa, x0, _ = kicked
+    st = solve_static(sa)
+    v0 = st.v.copy()
+    v0[2:40:4] = 0.05  # flap-bending rates (1/(m s))
+    return {b: simulate(sa, st.x, v0, 3.0, GeneralizedAlpha(1e-3, 0.9), NewtonSettings(refresh_blend=b),
+                        output_every=10) for b in (1.0, 0.5)}
+
+
+def test_blended_refresh_keeps_the_solution(cycle_runs):
+    rep, bl = cycle_runs[1.0], cycle_runs[0.5]
+    assert rep.complete and bl.complete
+    scale = np.abs(rep.x[:, :40]).max()
+    assert np.abs(rep.x[:, 2:40:4]).max() > 0.02  # the cycle has developed (flap-bending strain, 1/m)
+    # both converge every step to the default rtol 1e-5; the different iteration paths leave
+    # differences of that order, which the cycle grows over 3000 steps to 1.0e-4 of the strain
+    # range (measured); 1e-3 bounds it with margin
+    assert np.abs(bl.x[:, :40] - rep.x[:, :40]).max() < 1e-3 * scale
+
+
+def test_blended_refresh_stops_the_refresh_cycle(cycle_runs):
+    rep, bl = cycle_runs[1.0], cycle_runs[0.5]
+    # replaced at the slow steps, the tangent is refreshed twice per cycle from the second second
+    # on; blended it settles: measured 53 -> 2 refreshes for 12186 -> 12369 iterations (a refresh
+    # costs ~30 residuals, so the cost in residuals falls by ~10 %)
+    assert rep.tangent_refreshes > 40, rep.tangent_refreshes
+    assert bl.tangent_refreshes < 0.2 * rep.tangent_refreshes, (bl.tangent_refreshes, rep.tangent_refreshes)
+    assert bl.newton_iterations + 30 * bl.tangent_refreshes < rep.newton_iterations + 30 * rep.tangent_refreshes
+
+
+def test_refresh_blend_is_validated():
+    for bad in (0.0, -0.5, 1.5, float("nan")):
+        with pytest.raises(ValueError, match="refresh_blend"):
+            NewtonSettings(refresh_blend=bad)

@@ -154,7 +154,8 @@ def simulate(sa: SystemArrays, x0: np.ndarray, v0: np.ndarray, t_end_s: float,
                     x, v, a, at, t, h, m, output_every, am, af, beta, gamma, newton.rtol, newton.max_iter,
                     newton.contraction, newton.refresh_after, newton.mass_update_after, atol, xs, S, Di, BDi, DiC,
                     Zref, Mref, flags, W, p_prev, sa, out_t, out_x, out_v, out_a, out_e, i_out, blocks,
-                    PREDICTORS[newton.predictor], newton.predictor_feedback, a_hist, bool(energy))
+                    PREDICTORS[newton.predictor], newton.predictor_feedback, a_hist, bool(energy),
+                    float(newton.refresh_blend))
                 done += k
                 n_ref += nr
                 n_it += ni

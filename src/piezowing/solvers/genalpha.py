@@ -76,7 +76,8 @@ class NewtonSettings:
     voltage, current, inflow) of each iteration, through their weighted RMS norm; the relative
     part is taken against the largest rate of the component's block. The tangent is refreshed
     when an iteration contracts the error by less than ``contraction`` or when a step needs more
-    than ``refresh_after`` iterations. Fixed steps move the tangent's structural mass block to
+    than ``refresh_after`` iterations (fixed steps: blended with the stored one by
+    ``refresh_blend``, see :func:`_march`). Fixed steps move the tangent's structural mass block to
     the predicted configuration (an analytic O(ne^2) update, no residual evaluations) before a
     step whose predecessor needed more than ``mass_update_after`` iterations (``max_iter`` or
     more: never). ``broyden`` (error-controlled steps only) updates the stored inverse between
@@ -108,6 +109,12 @@ class NewtonSettings:
     # the seed wing's tip-sine and gust runs: 2.00 -> 1.86 and 2.13 -> 2.03 iterations per step
     predictor: str = "error_feedback"
     predictor_feedback: float = 0.75
+    # weight of the new tangent in a routine refresh of fixed steps (1: replace; see march). On
+    # the seed wing's 100 s limit cycle (72.5 m/s) 1.0 refreshes twice per cycle for good (4163
+    # refreshes, 5.13 iterations per step); 0.5 settles after the first (2 refreshes, 5.46
+    # iterations). First 20 s, blend 0.2 / 0.3 / 0.4 / 0.5 / 0.7 / 1.0: 104 / 30 / 2 / 2 / 756 /
+    # 773 refreshes and retries, 5.28 / 5.06 / 5.27 / 5.30 / 5.23 / 5.00 iterations per step
+    refresh_blend: float = 0.5
     broyden: bool = True
 
     def __post_init__(self):
@@ -119,6 +126,8 @@ class NewtonSettings:
             raise ValueError(f"NewtonSettings.predictor must be one of {sorted(PREDICTORS)}")
         if self.max_iter < 1:
             raise ValueError("NewtonSettings.max_iter must be >= 1")
+        if not (0.0 < self.refresh_blend <= 1.0):
+            raise ValueError(f"NewtonSettings.refresh_blend must be in (0, 1], got {self.refresh_blend!r}")
         if not (0.0 <= self.predictor_feedback < 1.0):
             raise ValueError(f"NewtonSettings.predictor_feedback must be in [0, 1), got {self.predictor_feedback!r}")
         for name in ("refresh_after", "mass_update_after"):
@@ -614,7 +623,7 @@ def _newton_schur(ev, x1, v1, a1, t1, cx, cv, ns, LU, piv, Di, BDi, DiC, env_Di,
 
 def _march(ev, x, v, a, at, t, h, n_steps, out_every, am, af, beta, gamma, rtol, max_iter, contraction,
           refresh_after, mass_after, atol, xscale, S, Di, BDi, DiC, Zref, Mref, flags, W, p_prev, sa, out_t, out_x,
-          out_v, out_a, out_e, i_out, block_start, predictor, theta, a_hist, energy):
+          out_v, out_a, out_e, i_out, block_start, predictor, theta, a_hist, energy, blend):
     """Advance ``n_steps`` steps in place. Returns (status, steps_done, t, i_out, n_refresh, n_iter).
 
     status: 0 ok, 1 Newton failed, 2 non-finite state. Without ``energy`` the energy terms are not
@@ -635,6 +644,13 @@ def _march(ev, x, v, a, at, t, h, n_steps, out_every, am, af, beta, gamma, rtol,
     retry of a step recompute the twist and bending columns of ``S`` (the part that follows the
     configuration), the second retry all of them. A retry continues from the failed attempt's
     last iterate when that is 10x closer than its first, otherwise from the predictor.
+
+    A routine refresh (after a step that needed more than ``refresh_after`` iterations) stores
+    ``(1 - blend) S_old + blend S_new`` (and the same blend of the two masses as ``Mref``): on a
+    limit cycle the slow steps come at the extremes of the motion, so a tangent replaced there
+    is the one farthest from the opposite extreme, which then needs a refresh in its turn (two
+    per cycle, indefinitely, on the seed wing); blended, the stored tangent settles between them.
+    ``blend = 1`` replaces it. Retries always take the new tangent.
     """
     n = x.shape[0]
     ns = 4 * sa.lengths.shape[0]
@@ -652,6 +668,7 @@ def _march(ev, x, v, a, at, t, h, n_steps, out_every, am, af, beta, gamma, rtol,
     v1 = np.empty(n)
     LU = np.empty((ns, ns))
     Mnow = np.empty((ns, ns))
+    Sold = np.empty((n, ns))
     piv = np.empty(ns, dtype=np.int64)
     env_Di = np.zeros((n - ns, 2), dtype=np.int64)
     env_DiC = np.zeros((n - ns, 2), dtype=np.int64)
@@ -698,17 +715,37 @@ def _march(ev, x, v, a, at, t, h, n_steps, out_every, am, af, beta, gamma, rtol,
                 x1[i] = x[i] + h * v[i] + h * h * (0.5 - beta) * at[i] + h * h * beta * at1
                 v1[i] = v[i] + h * (1.0 - gamma) * at[i] + h * gamma * at1
             if need_refresh or attempt > 0:
-                # routine refresh and first retry: twist and bending columns; second retry: all
+                # routine refresh and first retry: twist and bending columns; second retry: all.
+                # A routine refresh blends the new columns with the old ones (weight ``blend`` of
+                # the new); a retry takes the new ones as they are
+                wn = blend if attempt == 0 else 1.0
+                if wn < 1.0:
+                    for i in range(n):
+                        for j in range(ns):
+                            Sold[i, j] = S[i, j]
                 ev(x1, v1, a1, t1, 1.0, sa, S, ns if attempt < 2 else n, cx, cv, 1.0, xscale, attempt < 2,
                    np.empty(0), ws)
+                if wn < 1.0:
+                    for i in range(n):
+                        for j in range(ns):
+                            S[i, j] = (1.0 - wn) * Sold[i, j] + wn * S[i, j]
                 if not schur_parts(S, ns, Di, BDi, DiC, Zref, attempt == 2):
                     return 1, step, t, i_out, n_refresh, n_iter_total
-                strain_mass_into(x1[:ns], sa.lengths, sa.joints, sa.h_root, sa.mass_sec, Mref)
                 row_envelopes(Di, env_Di)
                 row_envelopes(DiC, env_DiC)
-                for i in range(ns):
-                    for j in range(ns):
-                        LU[i, j] = Zref[i, j]
+                if wn < 1.0:
+                    # the blended tangent's mass part is the blend of the two masses: the step's
+                    # matrix moves it to the mass at this configuration
+                    strain_mass_into(x1[:ns], sa.lengths, sa.joints, sa.h_root, sa.mass_sec, Mnow)
+                    for i in range(ns):
+                        for j in range(ns):
+                            Mref[i, j] = (1.0 - wn) * Mref[i, j] + wn * Mnow[i, j]
+                            LU[i, j] = Zref[i, j] + Mnow[i, j] - Mref[i, j]
+                else:
+                    strain_mass_into(x1[:ns], sa.lengths, sa.joints, sa.h_root, sa.mass_sec, Mref)
+                    for i in range(ns):
+                        for j in range(ns):
+                            LU[i, j] = Zref[i, j]
                 n_refresh += 1
                 need_refresh = False
                 mass_due = False
