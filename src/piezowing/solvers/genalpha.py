@@ -25,7 +25,7 @@ from dataclasses import dataclass
 
 import numba
 import numpy as np
-from numba import njit
+from numba import njit, types
 
 from ..beam.mass import strain_mass_into
 from ..system import evaluate, evaluate_energies, evaluate_function_type, evaluate_residual, evaluation_workspace
@@ -520,7 +520,7 @@ def _block_diagonal_inverse(D, Di):
     return True
 
 
-@njit(cache=True, no_cpython_wrapper=True, no_cfunc_wrapper=True)
+@njit(cache=True, no_cpython_wrapper=True)  # a C wrapper: march calls it through a pointer
 def schur_parts(S, ns, Di, BDi, DiC, Z, full):
     """The blocks of S = [[A, B], [C, D]] (strains first) that a Schur-complement solve needs:
     ``Di = D^-1`` and ``BDi = B D^-1`` (recomputed only if ``full``), ``DiC = D^-1 C`` and
@@ -621,7 +621,7 @@ def _newton_schur(ev, x1, v1, a1, t1, cx, cv, ns, LU, piv, Di, BDi, DiC, env_Di,
     return converged, its, improved
 
 
-def _march(ev, x, v, a, at, t, h, n_steps, out_every, am, af, beta, gamma, rtol, max_iter, contraction,
+def _march(ev, mass_fn, schur_fn, x, v, a, at, t, h, n_steps, out_every, am, af, beta, gamma, rtol, max_iter, contraction,
           refresh_after, mass_after, atol, xscale, S, Di, BDi, DiC, Zref, Mref, flags, W, p_prev, sa, out_t, out_x,
           out_v, out_a, out_e, i_out, block_start, predictor, theta, a_hist, energy, blend):
     """Advance ``n_steps`` steps in place. Returns (status, steps_done, t, i_out, n_refresh, n_iter).
@@ -675,9 +675,9 @@ def _march(ev, x, v, a, at, t, h, n_steps, out_every, am, af, beta, gamma, rtol,
     ws = evaluation_workspace(ns // 4)
     if flags[0] == 0:
         # n >= 0: a run-time True (a literal argument would compile another specialization)
-        if not schur_parts(S, ns, Di, BDi, DiC, Zref, n >= 0):
+        if not schur_fn(S, ns, Di, BDi, DiC, Zref, n >= 0):
             return 1, 0, t, i_out, n_refresh, n_iter_total
-        strain_mass_into(x[:ns], sa.lengths, sa.joints, sa.h_root, sa.mass_sec, Mref)
+        mass_fn(x[:ns], sa.lengths, sa.joints, sa.h_root, sa.mass_sec, Mref)
         flags[0] = 1
     row_envelopes(Di, env_Di)
     row_envelopes(DiC, env_DiC)
@@ -729,20 +729,20 @@ def _march(ev, x, v, a, at, t, h, n_steps, out_every, am, af, beta, gamma, rtol,
                     for i in range(n):
                         for j in range(ns):
                             S[i, j] = (1.0 - wn) * Sold[i, j] + wn * S[i, j]
-                if not schur_parts(S, ns, Di, BDi, DiC, Zref, attempt == 2):
+                if not schur_fn(S, ns, Di, BDi, DiC, Zref, attempt == 2):
                     return 1, step, t, i_out, n_refresh, n_iter_total
                 row_envelopes(Di, env_Di)
                 row_envelopes(DiC, env_DiC)
                 if wn < 1.0:
                     # the blended tangent's mass part is the blend of the two masses: the step's
                     # matrix moves it to the mass at this configuration
-                    strain_mass_into(x1[:ns], sa.lengths, sa.joints, sa.h_root, sa.mass_sec, Mnow)
+                    mass_fn(x1[:ns], sa.lengths, sa.joints, sa.h_root, sa.mass_sec, Mnow)
                     for i in range(ns):
                         for j in range(ns):
                             Mref[i, j] = (1.0 - wn) * Mref[i, j] + wn * Mnow[i, j]
                             LU[i, j] = Zref[i, j] + Mnow[i, j] - Mref[i, j]
                 else:
-                    strain_mass_into(x1[:ns], sa.lengths, sa.joints, sa.h_root, sa.mass_sec, Mref)
+                    mass_fn(x1[:ns], sa.lengths, sa.joints, sa.h_root, sa.mass_sec, Mref)
                     for i in range(ns):
                         for j in range(ns):
                             LU[i, j] = Zref[i, j]
@@ -757,7 +757,7 @@ def _march(ev, x, v, a, at, t, h, n_steps, out_every, am, af, beta, gamma, rtol,
                 # the stored tangent as it is)
                 moved = mass_after < max_iter
                 if moved:
-                    strain_mass_into(x1[:ns], sa.lengths, sa.joints, sa.h_root, sa.mass_sec, Mnow)
+                    mass_fn(x1[:ns], sa.lengths, sa.joints, sa.h_root, sa.mass_sec, Mnow)
                 for i in range(ns):
                     for j in range(ns):
                         LU[i, j] = Zref[i, j] + Mnow[i, j] - Mref[i, j] if moved else Zref[i, j]
@@ -799,23 +799,36 @@ _MARCH_KERNELS: dict = {}
 
 
 def march(*args):
-    """The compiled fixed-step loop :func:`_march` on ``args`` (its arguments after ``ev``).
+    """The compiled fixed-step loop :func:`_march` on ``args`` (its arguments after the functions).
 
-    The loop receives :func:`~piezowing.system.evaluate` as a first-class function
-    (:func:`~piezowing.system.evaluate_function_type`) and calls its compiled code through a
-    pointer: the loop's compiled code then holds no copy of the evaluation kernel and the
-    kinematics, which Numba would otherwise link in, optimize and generate again (~1 s of the
-    first start-up, docs/performance.md). The loop is compiled once per argument types, with an
-    explicit signature (a dispatcher that types its arguments itself would link ``evaluate``
-    in), and cached on disk like the other kernels.
+    The loop receives :func:`~piezowing.system.evaluate`, the analytic mass
+    (:func:`~piezowing.beam.mass.strain_mass_into`) and the Schur blocks (:func:`schur_parts`)
+    as first-class functions (:func:`_march_function_types`) and calls their compiled code
+    through pointers: the loop's own compiled code then holds no copy of them (nor of the
+    kinematics), which Numba would otherwise link in, optimize and generate again (the loop's
+    LLVM time 5.3-5.8 -> 3.8 s of the first start-up, docs/performance.md). The loop is
+    compiled once per argument types, with an explicit signature (a dispatcher that types its
+    arguments itself would link the functions in), and cached on disk like the other kernels.
     """
     key = tuple(numba.typeof(arg) for arg in args)
     kernel = _MARCH_KERNELS.get(key)
     if kernel is None:
-        sa_type = key[28]
-        kernel = njit((evaluate_function_type(sa_type),) + key, cache=True, no_cfunc_wrapper=True)(_march)
+        kernel = njit(_march_function_types(key) + key, cache=True, no_cfunc_wrapper=True)(_march)
         _MARCH_KERNELS[key] = kernel
-    return kernel(evaluate, *args)
+    return kernel(evaluate, strain_mass_into, schur_parts, *args)
+
+
+def _march_function_types(key):
+    """First-class function types of the kernels :func:`_march` calls through pointers
+    (:func:`~piezowing.system.evaluate`, :func:`~piezowing.beam.mass.strain_mass_into`,
+    :func:`schur_parts`), for the loop's argument types ``key``."""
+    sa_type = key[28]
+    field = dict(zip(sa_type.fields, sa_type.types))
+    m2 = key[19]  # the tangent S: float64, 2-D, C order (as all the matrices passed on)
+    v1 = key[0]
+    mass = types.FunctionType(types.none(v1, field["lengths"], field["joints"], field["h_root"], field["mass_sec"], m2))
+    schur = types.FunctionType(types.boolean(m2, types.int64, m2, m2, m2, m2, types.boolean))
+    return evaluate_function_type(sa_type), mass, schur
 
 
 @dataclass(frozen=True)
