@@ -4,7 +4,9 @@ A compiled caller that passes a literal constant to another kernel makes Numba c
 literal-typed specialization of it (the tangent kernel was compiled twice that way, ~2-3 s of the
 first start-up, docs/performance.md). The check runs a short simulation in a fresh process with an
 empty kernel cache (a cached run does not show which specializations its callers were compiled
-against) and lists every kernel with more than one compiled signature.
+against) and lists every kernel with more than one compiled signature. It also checks that the
+fixed-step loop's compiled module defines none of the kernels it calls through pointers
+(genalpha.march: the evaluation, the analytic mass, the Schur blocks, the kinematics).
 """
 
 import os
@@ -31,6 +33,16 @@ for name, mod in list(sys.modules.items()):
                 print("MULTI", attr.py_func.__module__, attr.py_func.__name__,
                       [str(s) for s in attr.signatures])
 print("KERNELS", sum(1 for _ in seen))
+# the fixed-step loop calls the evaluation, the analytic mass and the Schur blocks through
+# pointers: its compiled module must not define them (nor the kinematics) again
+loops = list(piezowing.solvers.genalpha._MARCH_KERNELS.values())
+for k in loops:
+    for cres in k.overloads.values():
+        defs = [ln for ln in cres.library.get_llvm_str().splitlines() if ln.startswith("define")]
+        linked = [d for d in defs if any(w in d for w in ("8evaluate", "strain_mass_into", "schur_parts",
+                                                               "forward_into", "7adjoint"))]
+        print("LOOP_DEFINES", len(defs), "LINKED", len(linked))
+print("LOOPS", len(loops))
 """
 
 
@@ -43,5 +55,8 @@ def test_one_specialization_per_kernel_on_the_simulation_path():
     lines = out.stdout.splitlines()
     n_kernels = int([ln for ln in lines if ln.startswith("KERNELS")][0].split()[1])
     assert n_kernels > 20  # the listing saw the package's kernels (aeroelastic case with harvesters)
+    assert [ln for ln in lines if ln.startswith("LOOPS")] == ["LOOPS 1"]  # one fixed-step loop compiled
+    loop = [ln.split() for ln in lines if ln.startswith("LOOP_DEFINES")]
+    assert len(loop) == 1 and int(loop[0][1]) > 0 and int(loop[0][3]) == 0, loop  # nothing linked in
     multi = [ln for ln in lines if ln.startswith("MULTI")]
     assert not multi, "kernels compiled more than once (literal-typed or mismatched arguments):\n" + "\n".join(multi)

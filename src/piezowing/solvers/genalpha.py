@@ -20,6 +20,7 @@ follows the configuration), then, if Newton still fails, all of it. The whole lo
 
 from __future__ import annotations
 
+import inspect
 import math
 from dataclasses import dataclass
 
@@ -796,6 +797,8 @@ def _march(ev, mass_fn, schur_fn, x, v, a, at, t, h, n_steps, out_every, am, af,
 
 #: compiled fixed-step loops by argument types (one in practice: the types follow from the model)
 _MARCH_KERNELS: dict = {}
+#: the loop's arguments after the three functions
+_MARCH_PARAMETERS = tuple(inspect.signature(_march).parameters)[3:]
 
 
 def march(*args):
@@ -810,6 +813,9 @@ def march(*args):
     compiled once per argument types, with an explicit signature (a dispatcher that types its
     arguments itself would link the functions in), and cached on disk like the other kernels.
     """
+    if len(args) != len(_MARCH_PARAMETERS):
+        raise TypeError(f"march takes {len(_MARCH_PARAMETERS)} arguments ({', '.join(_MARCH_PARAMETERS)}), "
+                        f"got {len(args)}")
     key = tuple(numba.typeof(arg) for arg in args)
     kernel = _MARCH_KERNELS.get(key)
     if kernel is None:
@@ -822,10 +828,11 @@ def _march_function_types(key):
     """First-class function types of the kernels :func:`_march` calls through pointers
     (:func:`~piezowing.system.evaluate`, :func:`~piezowing.beam.mass.strain_mass_into`,
     :func:`schur_parts`), for the loop's argument types ``key``."""
-    sa_type = key[28]
+    arg = dict(zip(_MARCH_PARAMETERS, key))
+    sa_type = arg["sa"]
     field = dict(zip(sa_type.fields, sa_type.types))
-    m2 = key[19]  # the tangent S: float64, 2-D, C order (as all the matrices passed on)
-    v1 = key[0]
+    m2 = arg["S"]  # the tangent: float64, 2-D, C order, as all the matrices the loop passes on
+    v1 = arg["x"]
     mass = types.FunctionType(types.none(v1, field["lengths"], field["joints"], field["h_root"], field["mass_sec"], m2))
     schur = types.FunctionType(types.boolean(m2, types.int64, m2, m2, m2, m2, types.boolean))
     return evaluate_function_type(sa_type), mass, schur
