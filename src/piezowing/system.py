@@ -555,7 +555,7 @@ def evaluate(x, v, a, t, lf, sa, S, j1, cx, cv, ca, xscale, skip_ext, pw, ws):
     ne = sa.lengths.shape[0]
     ns = 4 * ne
     n = x.shape[0]
-    r0 = np.empty(n)
+    r0 = x[:0]  # replaced by the unperturbed pass (k = 0), which always runs first
     if j1 > 0:
         xp = x.copy()
         vp = v.copy()

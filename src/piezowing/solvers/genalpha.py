@@ -286,14 +286,16 @@ def _newton(x1, v1, a1, t1, cx, cv, Sinv, atol, rtol, vref, max_iter, contractio
 
 
 @njit(cache=True, inline="always")  # glue: inlined so its callees are optimized once, in march
-def _record(ev, x, v, a, t, h, W, p_prev, sa, out_t, out_x, out_v, out_a, out_e, i_out, store, energy, ws):
+def _record(ev, x, v, a, t, h, W, p_prev, sa, out_t, out_x, out_v, out_a, out_e, i_out, store, energy, ws, pw, S0,
+            e0):
     """Accumulate the energy terms over the step (trapezoidal) and store the state if asked.
 
-    Without ``energy`` the energy terms are not evaluated (zeros are stored).
+    Without ``energy`` the energy terms are not evaluated (``pw``, the caller's zeroed array of
+    7, stays zero and zeros are stored); ``S0``, ``e0``: the placeholders of
+    :func:`~piezowing.system.evaluate_energies`.
     """
-    pw = np.zeros(7)
     if energy:
-        evaluate_energies(ev, x, v, a, t, sa, np.empty((0, 0)), np.empty(0), pw, ws)
+        evaluate_energies(ev, x, v, a, t, sa, S0, e0, pw, ws)
     T, U, Eel, pe, pd, pl, ps = pw[0], pw[1], pw[2], pw[3], pw[4], pw[5], pw[6]
     W[0] += 0.5 * h * (p_prev[0] + pe)
     W[1] += 0.5 * h * (p_prev[1] + pd)
@@ -593,13 +595,11 @@ def schur_solve_into(r, ns, LU, piv, Di, BDi, DiC, env_Di, env_DiC, g):
 
 @njit(cache=True, inline="always")  # glue: inlined so its callees are optimized once, in march
 def _newton_schur(ev, x1, v1, a1, t1, cx, cv, ns, LU, piv, Di, BDi, DiC, env_Di, env_DiC, atol, rtol, vref, max_iter,
-                  contraction, sa, ws):
+                  contraction, sa, ws, S0, e0, g):
     """Modified Newton on A_{n+1} in place with the Schur-complement solve of the step's tangent
-    (see :func:`march`). Returns (converged, iterations, improved) as :func:`_newton`."""
-    n = x1.shape[0]
-    S0 = np.empty((0, 0))
-    e0 = np.empty(0)
-    g = np.empty(n)
+    (see :func:`march`). Returns (converged, iterations, improved) as :func:`_newton`. ``S0``,
+    ``e0`` (the placeholders of :func:`~piezowing.system.evaluate_residual`) and ``g`` (length n)
+    are the caller's scratch arrays, allocated once per loop."""
     prev_err = 1e300
     err0 = 1e300
     converged = False
@@ -674,6 +674,10 @@ def _march(ev, mass_fn, schur_fn, x, v, a, at, t, h, n_steps, out_every, am, af,
     env_Di = np.zeros((n - ns, 2), dtype=np.int64)
     env_DiC = np.zeros((n - ns, 2), dtype=np.int64)
     ws = evaluation_workspace(ns // 4)
+    g = np.empty(n)  # scratch of the Newton loop and the step's energy terms
+    pw = np.zeros(7)
+    S0 = np.empty((0, 0))
+    e0 = np.empty(0)
     if flags[0] == 0:
         # n >= 0: a run-time True (a literal argument would compile another specialization)
         if not schur_fn(S, ns, Di, BDi, DiC, Zref, n >= 0):
@@ -715,7 +719,9 @@ def _march(ev, mass_fn, schur_fn, x, v, a, at, t, h, n_steps, out_every, am, af,
                 at1 = ((1.0 - af) * a1[i] + af * a[i] - am * at[i]) / (1.0 - am)
                 x1[i] = x[i] + h * v[i] + h * h * (0.5 - beta) * at[i] + h * h * beta * at1
                 v1[i] = v[i] + h * (1.0 - gamma) * at[i] + h * gamma * at1
-            if need_refresh or attempt > 0:
+            need_refresh_now = need_refresh or attempt > 0
+            moved = False  # the step matrix is Zref + Mnow - Mref (else Zref)
+            if need_refresh_now:
                 # routine refresh and first retry: twist and bending columns; second retry: all.
                 # A routine refresh blends the new columns with the old ones (weight ``blend`` of
                 # the new); a retry takes the new ones as they are
@@ -734,40 +740,35 @@ def _march(ev, mass_fn, schur_fn, x, v, a, at, t, h, n_steps, out_every, am, af,
                     return 1, step, t, i_out, n_refresh, n_iter_total
                 row_envelopes(Di, env_Di)
                 row_envelopes(DiC, env_DiC)
-                if wn < 1.0:
-                    # the blended tangent's mass part is the blend of the two masses: the step's
-                    # matrix moves it to the mass at this configuration
-                    mass_fn(x1[:ns], sa.lengths, sa.joints, sa.h_root, sa.mass_sec, Mnow)
-                    for i in range(ns):
-                        for j in range(ns):
-                            Mref[i, j] = (1.0 - wn) * Mref[i, j] + wn * Mnow[i, j]
-                            LU[i, j] = Zref[i, j] + Mnow[i, j] - Mref[i, j]
-                else:
-                    mass_fn(x1[:ns], sa.lengths, sa.joints, sa.h_root, sa.mass_sec, Mref)
-                    for i in range(ns):
-                        for j in range(ns):
-                            LU[i, j] = Zref[i, j]
+                # the mass at this configuration; a blended tangent carries the same blend of the
+                # two masses, which the step's matrix then moves to this one
+                mass_fn(x1[:ns], sa.lengths, sa.joints, sa.h_root, sa.mass_sec, Mnow)
+                for i in range(ns):
+                    for j in range(ns):
+                        Mref[i, j] = (1.0 - wn) * Mref[i, j] + wn * Mnow[i, j] if wn < 1.0 else Mnow[i, j]
+                moved = wn < 1.0
                 n_refresh += 1
                 need_refresh = False
-                mass_due = False
-                if not lu_factor_into(LU, piv):
-                    return 1, step, t, i_out, n_refresh, n_iter_total
             elif mass_due:
-                # the stored tangent with its mass block moved to the predicted configuration,
-                # factored for this step and the next ones (mass_after >= max_iter: never moved,
-                # the stored tangent as it is)
+                # the stored tangent with its mass block moved to the predicted configuration
+                # (mass_after >= max_iter: never moved, the stored tangent as it is)
                 moved = mass_after < max_iter
                 if moved:
                     mass_fn(x1[:ns], sa.lengths, sa.joints, sa.h_root, sa.mass_sec, Mnow)
+            if need_refresh_now or mass_due:
+                # the step's matrix, factored for this step and the next ones
                 for i in range(ns):
                     for j in range(ns):
                         LU[i, j] = Zref[i, j] + Mnow[i, j] - Mref[i, j] if moved else Zref[i, j]
                 mass_due = False
                 if not lu_factor_into(LU, piv):
+                    if need_refresh_now:
+                        return 1, step, t, i_out, n_refresh, n_iter_total
                     need_refresh = True  # not a failure yet: the retry refreshes the tangent
                     continue
             converged, it_used, improved = _newton_schur(ev, x1, v1, a1, t1, cx, cv, ns, LU, piv, Di, BDi, DiC, env_Di,
-                                                         env_DiC, atol, rtol, vref, max_iter, contraction, sa, ws)
+                                                         env_DiC, atol, rtol, vref, max_iter, contraction, sa, ws,
+                                                         S0, e0, g)
             n_iter_total += it_used
             if converged:
                 break
@@ -791,7 +792,7 @@ def _march(ev, mass_fn, schur_fn, x, v, a, at, t, h, n_steps, out_every, am, af,
         if not finite:
             return 2, step + 1, t, i_out, n_refresh, n_iter_total
         i_out = _record(ev, x, v, a, t, h, W, p_prev, sa, out_t, out_x, out_v, out_a, out_e, i_out,
-                        (step + 1) % out_every == 0, energy, ws)
+                        (step + 1) % out_every == 0, energy, ws, pw, S0, e0)
     return 0, n_steps, t, i_out, n_refresh, n_iter_total
 
 
@@ -885,6 +886,9 @@ def march_adaptive(x, v, a, at, t, h, t_stop, am, af, beta, gamma, rtol, max_ite
     Sinv = np.zeros((n, n))
     work = np.empty((n, n))
     ws = evaluation_workspace(sa.lengths.shape[0])
+    pw = np.zeros(7)  # the step's energy terms
+    S0 = np.empty((0, 0))
+    e0 = np.empty(0)
     ce = abs(beta - 1.0 / 6.0)
     while t < t_stop - 1e-14 and i_out < out_t.shape[0] and steps < max_steps:
         h = min(h, t_stop - t, dt_max)
@@ -937,6 +941,6 @@ def march_adaptive(x, v, a, at, t, h, t_stop, am, af, beta, gamma, rtol, max_ite
                 return 2, steps, t, i_out, h, n_rej, n_iter_total
         # e_rtol > 0 (validated): a run-time True, a literal would compile another specialization
         i_out = _record(evaluate, x, v, a, t, h, W, p_prev, sa, out_t, out_x, out_v, out_a, out_e, i_out, True,
-                        e_rtol > 0.0, ws)
+                        e_rtol > 0.0, ws, pw, S0, e0)
         h = max(dt_min, min(dt_max, h * fac))
     return 0, steps, t, i_out, h, n_rej, n_iter_total
