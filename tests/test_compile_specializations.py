@@ -33,13 +33,13 @@ for name, mod in list(sys.modules.items()):
                 print("MULTI", attr.py_func.__module__, attr.py_func.__name__,
                       [str(s) for s in attr.signatures])
 print("KERNELS", sum(1 for _ in seen))
-# the fixed-step loop calls the evaluation, the analytic mass and the Schur blocks through
+# the fixed-step loop calls the evaluation, the analytic step mass and the Schur blocks through
 # pointers: its compiled module must not define them (nor the kinematics) again
 loops = list(piezowing.solvers.genalpha._MARCH_KERNELS.values())
 for k in loops:
     for cres in k.overloads.values():
         defs = [ln for ln in cres.library.get_llvm_str().splitlines() if ln.startswith("define")]
-        linked = [d for d in defs if any(w in d for w in ("8evaluate", "strain_mass_into", "schur_parts",
+        linked = [d for d in defs if any(w in d for w in ("8evaluate", "step_mass_into", "strain_mass", "schur_parts",
                                                                "forward_into", "7adjoint"))]
         print("LOOP_DEFINES", len(defs), "LINKED", len(linked))
 print("LOOPS", len(loops))

@@ -33,6 +33,7 @@ import numpy as np
 from numba import njit, types
 
 from .beam.kinematics import adjoint, forward, forward_into, inertial_forces
+from .beam.mass import strain_mass_twists_into
 
 
 PORT_NETWORK = 0
@@ -363,6 +364,98 @@ def aero_strips(t, H, Hd, Hdd, lam, lamd, sa, F, r_in):
             for j in range(N):
                 acc += sa.infl_A[i, j] * lamd[e * N + j]
             r_in[e * N + i] = b * acc + ydot * lam[e * N + i] - b * sa.infl_c[i] * forcing
+
+
+@njit(cache=True, no_cpython_wrapper=True, no_cfunc_wrapper=True)
+def _apparent_mass_add(H, xi, sa, Mff, G):
+    """Add the strips' apparent (non-circulatory) mass ``d r_strain / d A_strain`` to ``Mff`` and
+    put the inflow rows' strain-acceleration gradients in ``G``.
+
+    Strip ``e`` (mid node ``n``) has the plunge acceleration ``zdd = a_z . pddot_n`` and the pitch
+    acceleration ``add = a_x . alpha``; in twist coordinates (``xi`` of
+    :func:`~piezowing.beam.mass.strain_mass_twists_into`) ``dzdd/dA_d = (a_z, p_n x a_z) . xi_d(n)``
+    and ``dadd/dA_d = (0, a_x) . xi_d(n)``. Its lift ``-pi rho b^2 (zdd + d add)`` and moment
+    about the reference axis ``-pi rho b^2 (d zdd + (d^2 + b^2/8) add)`` act at the element's
+    nodes with the lumping weights of :func:`aero_strips`, i.e. on the twists ``xi_c(n_k)``:
+    ``Mff[c, d] += pi rho b^2 (P_z(c) (Q_z(d) + d Q_t(d)) + P_t(c) (d Q_z(d) + (d^2 + b^2/8) Q_t(d)))``.
+    The inflow rows of strip ``e`` are ``d r_in[e N + i] / d A_d = b c_i G[e, d]`` with
+    ``G[e, d] = Q_z(d) - (b/2 - d) Q_t(d)``. No strips (or no inflow states): nothing added.
+    """
+    ne = sa.lengths.shape[0]
+    nst = sa.strip_b.shape[0]
+    if nst == 0 or sa.infl_b.shape[0] == 0:
+        return
+    if G.shape[0] != nst:
+        raise ValueError("step_mass_into: M needs 4 ne + n_strip rows for a model with inflow states")
+    rho = sa.aero_rho
+    Qz = np.empty(4 * ne)
+    Qt = np.empty(4 * ne)
+    Pz = np.empty(4 * ne)
+    Pt = np.empty(4 * ne)
+    bz = np.empty((3, 6))
+    for e in range(nst):
+        n = 3 * e + 1
+        b = sa.strip_b[e]
+        dd = sa.strip_d[e]
+        ct = math.cos(sa.strip_theta[e])
+        st = math.sin(sa.strip_theta[e])
+        ax0 = H[n, 1, 0]
+        ax1 = H[n, 1, 1]
+        ax2 = H[n, 1, 2]
+        az0 = -st * H[n, 2, 0] + ct * H[n, 3, 0]
+        az1 = -st * H[n, 2, 1] + ct * H[n, 3, 1]
+        az2 = -st * H[n, 2, 2] + ct * H[n, 3, 2]
+        le = sa.lengths[e]
+        for k in range(3):
+            p0 = H[3 * e + k, 0, 0]
+            p1 = H[3 * e + k, 0, 1]
+            p2 = H[3 * e + k, 0, 2]
+            w = _WLUMP[k] * le
+            bz[k, 0] = w * az0
+            bz[k, 1] = w * az1
+            bz[k, 2] = w * az2
+            bz[k, 3] = w * (p1 * az2 - p2 * az1)
+            bz[k, 4] = w * (p2 * az0 - p0 * az2)
+            bz[k, 5] = w * (p0 * az1 - p1 * az0)
+        nc = 4 * (e + 1)
+        for c in range(nc):
+            tw = xi[c, 0] if c >= 4 * e else xi[c, 1]  # the twist at the mid node n
+            Qz[c] = bz[1, 0] * tw[0] + bz[1, 1] * tw[1] + bz[1, 2] * tw[2] + bz[1, 3] * tw[3] + bz[1, 4] * tw[4] + bz[1, 5] * tw[5]
+            Qz[c] /= _WLUMP[1] * le
+            Qt[c] = ax0 * tw[3] + ax1 * tw[4] + ax2 * tw[5]
+            te = xi[c, 1]  # at the end node (and at the start node for strains upstream)
+            pz = bz[1, 0] * tw[0] + bz[1, 1] * tw[1] + bz[1, 2] * tw[2] + bz[1, 3] * tw[3] + bz[1, 4] * tw[4] + bz[1, 5] * tw[5]
+            pz += bz[2, 0] * te[0] + bz[2, 1] * te[1] + bz[2, 2] * te[2] + bz[2, 3] * te[3] + bz[2, 4] * te[4] + bz[2, 5] * te[5]
+            pt = _WLUMP[1] * (ax0 * tw[3] + ax1 * tw[4] + ax2 * tw[5]) + _WLUMP[2] * (ax0 * te[3] + ax1 * te[4] + ax2 * te[5])
+            if c < 4 * e:
+                pz += bz[0, 0] * te[0] + bz[0, 1] * te[1] + bz[0, 2] * te[2] + bz[0, 3] * te[3] + bz[0, 4] * te[4] + bz[0, 5] * te[5]
+                pt += _WLUMP[0] * (ax0 * te[3] + ax1 * te[4] + ax2 * te[5])
+            Pz[c] = pz
+            Pt[c] = pt * le
+        ma = math.pi * rho * b * b
+        m11 = dd * dd + b * b / 8.0
+        for c in range(nc):
+            fz = ma * Pz[c]
+            ft = ma * Pt[c]
+            for d in range(nc):
+                Mff[c, d] += fz * (Qz[d] + dd * Qt[d]) + ft * (dd * Qz[d] + m11 * Qt[d])
+        for d in range(4 * ne):
+            G[e, d] = Qz[d] - (0.5 * b - dd) * Qt[d] if d < nc else 0.0
+
+
+@njit(cache=True)  # Python (tests) and, through its C wrapper, the fixed-step loop call it
+def step_mass_into(eps, sa, M):
+    """The strain columns of ``d r / d A`` at strains ``eps``, the part of the step tangent that
+    the fixed-step loop follows between refreshes: ``M[:4 ne]`` (4 ne x 4 ne) gets the strain
+    block, the structural mass (:func:`~piezowing.beam.mass.strain_mass_twists_into`) plus the
+    strips' apparent mass, and ``M[4 ne:]`` (n_strip rows) the inflow rows' gradients ``G``
+    (``d r_in[e N + i] / d A_d = b_e c_i G[e, d]``; see :func:`_apparent_mass_add`)."""
+    ne = sa.lengths.shape[0]
+    ns = 4 * ne
+    H = np.empty((3 * ne, 4, 3))
+    xi = np.empty((ns, 2, 6))
+    strain_mass_twists_into(eps, sa.lengths, sa.joints, sa.h_root, sa.mass_sec, M[:ns], H, xi)
+    _apparent_mass_add(H, xi, sa, M[:ns], M[ns:])
 
 
 @njit(cache=True, inline="always")  # one call site (evaluate); kept apart for reading

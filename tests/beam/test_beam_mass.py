@@ -61,3 +61,52 @@ def test_random_chains_with_offsets_and_joints(seed, ne):
     ref, out = _both(eps, lengths, joints, h_root, mass_sec)
     # round-off of sums of O(ne^2) terms (1e-15 typical)
     assert np.abs(out - ref).max() < 1e-11 * np.abs(ref).max()
+
+
+def _exact_acceleration_columns(sa, x, v):
+    from piezowing.system import mass_columns
+
+    return mass_columns(x, v, 0.0, sa)
+
+
+def test_step_mass_is_the_exact_strain_acceleration_block_with_aerodynamics():
+    """step_mass_into (structural + apparent mass, and the inflow rows' gradients) against
+    d r / d A by unit differences of the residual (exact: the residual is linear in A), on the
+    seed wing in flow at a large deformation."""
+    from piezowing.system import sizes, step_mass_into
+
+    sa = build_model(pw.load_case("seed_wing_lco_harvesting")).arrays
+    ns, npo, nrl, n = sizes(sa)
+    rng = np.random.default_rng(3)
+    x = np.zeros(n)
+    x[:ns] = np.tile([0.005, 0.05, 0.05, 0.05], ns // 4) * rng.standard_normal(ns)
+    v = 0.1 * rng.standard_normal(n)  # rates: the residual's A-columns do not depend on them
+    MA = _exact_acceleration_columns(sa, x, v)
+    nst, N = sa.strip_b.shape[0], sa.infl_b.shape[0]
+    M = np.full((ns + nst, ns), np.nan)
+    step_mass_into(x[:ns].copy(), sa, M)
+    scale = np.abs(MA[:ns, :ns]).max()
+    # the same terms summed in another order: round-off (2e-13 of the largest entry measured)
+    assert np.abs(M[:ns] - MA[:ns, :ns]).max() < 1e-11 * scale
+    # the apparent mass matters: the structural mass alone is ~10 % off (14 % measured)
+    Ms = np.zeros((ns, ns))
+    strain_mass_into(x[:ns].copy(), sa.lengths, sa.joints, sa.h_root, sa.mass_sec, Ms)
+    assert np.abs(Ms - MA[:ns, :ns]).max() > 0.02 * scale
+    # inflow rows: d r_in[e N + i] / d A_strain = b_e c_i G[e]
+    i_in = ns + npo + nrl
+    Cg = np.concatenate([sa.strip_b[e] * np.outer(sa.infl_c, M[ns + e]) for e in range(nst)])
+    cin = MA[i_in:i_in + nst * N, :ns]
+    assert np.abs(Cg - cin).max() < 1e-11 * np.abs(cin).max()  # round-off (1.3e-13 measured)
+
+
+def test_step_mass_without_aerodynamics_is_the_structural_mass():
+    from piezowing.system import sizes, step_mass_into
+
+    sa = build_model(pw.load_case("seed_wing_tip_sine")).arrays
+    ns = sizes(sa)[0]
+    eps = 0.02 * np.random.default_rng(4).standard_normal(ns)
+    M = np.zeros((ns, ns))
+    step_mass_into(eps, sa, M)
+    Ms = np.zeros((ns, ns))
+    strain_mass_into(eps, sa.lengths, sa.joints, sa.h_root, sa.mass_sec, Ms)
+    assert np.array_equal(M, Ms)  # the same code, no aerodynamic terms: identical

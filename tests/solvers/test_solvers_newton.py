@@ -271,10 +271,14 @@ def test_predictor_feedback_is_validated():
 
 
 @pytest.fixture(scope="module")
-def cycle_runs(kicked):
-    """3 s of the seed wing's limit cycle from a small bending kick (the benchmark's start), the
-    stored tangent replaced (blend 1) or blended (the default 0.5) at routine refreshes."""
-    sa, x0, _ = kicked
+def cycle_runs():
+    """3 s of the seed wing's limit cycle at 80 m/s from a small bending kick (the benchmark's
+    start, at a speed whose cycle is violent enough to refresh the tangent), the stored tangent
+    replaced (blend 1) or blended (the default 0.5) at routine refreshes."""
+    from piezowing.studies.seed_wing import _with
+
+    case = _with(pw.load_case("seed_wing_lco_harvesting"), **{"aerodynamics.speed_m_s": 80.0})
+    sa = build_model(case).arrays
     st = solve_static(sa)
     v0 = st.v.copy()
     v0[2:40:4] = 0.05  # flap-bending rates (1/(m s))
@@ -288,18 +292,18 @@ def test_blended_refresh_keeps_the_solution(cycle_runs):
     scale = np.abs(rep.x[:, :40]).max()
     assert np.abs(rep.x[:, 2:40:4]).max() > 0.02  # the cycle has developed (flap-bending strain, 1/m)
     # both converge every step to the default rtol 1e-5; the different iteration paths leave
-    # differences of that order, which the cycle grows over 3000 steps to 1.0e-4 of the strain
-    # range (measured); 1e-3 bounds it with margin
+    # differences of that order, which the violent cycle grows over 3000 steps to 4.3e-4 of the
+    # strain range (measured); 1e-3 bounds it
     assert np.abs(bl.x[:, :40] - rep.x[:, :40]).max() < 1e-3 * scale
 
 
-def test_blended_refresh_stops_the_refresh_cycle(cycle_runs):
+def test_blended_refresh_damps_the_refresh_cycle(cycle_runs):
     rep, bl = cycle_runs[1.0], cycle_runs[0.5]
-    # replaced at the slow steps, the tangent is refreshed twice per cycle from the second second
-    # on; blended it settles: measured 53 -> 2 refreshes for 12186 -> 12369 iterations (a refresh
-    # costs ~30 residuals, so the cost in residuals falls by ~10 %)
-    assert rep.tangent_refreshes > 40, rep.tangent_refreshes
-    assert bl.tangent_refreshes < 0.2 * rep.tangent_refreshes, (bl.tangent_refreshes, rep.tangent_refreshes)
+    # replaced at the slow steps, the tangent is refreshed again and again; blended it settles
+    # more often: measured 216 -> 77 refreshes for 15756 -> 15739 iterations (over 20 s: 2123 ->
+    # 130 refreshes, 6.3 -> 4.7 s). A refresh costs ~30 residuals, an iteration one
+    assert rep.tangent_refreshes > 100, rep.tangent_refreshes
+    assert bl.tangent_refreshes < 0.6 * rep.tangent_refreshes, (bl.tangent_refreshes, rep.tangent_refreshes)
     assert bl.newton_iterations + 30 * bl.tangent_refreshes < rep.newton_iterations + 30 * rep.tangent_refreshes
 
 

@@ -123,13 +123,24 @@ def strain_mass_into(eps, lengths, joints, h_root, mass_sec, Mff):
     """``Mff`` (4 ne x 4 ne) = the structural generalized mass ``J^T M J`` at strains ``eps``.
 
     The consistent (piecewise-linear) mass weights of
-    :func:`~piezowing.beam.kinematics.inertial_forces`; aerodynamic apparent mass not included.
-    The sectional mass matrices must be symmetric (as every physical one is; the builder makes
-    them so).
+    :func:`~piezowing.beam.kinematics.inertial_forces`; aerodynamic apparent mass not included
+    (see :func:`piezowing.system.step_mass_into`). The sectional mass matrices must be symmetric
+    (as every physical one is; the builder makes them so).
     """
     ne = lengths.shape[0]
-    ns = 4 * ne
     H = np.empty((3 * ne, 4, 3))
+    xi = np.empty((4 * ne, 2, 6))
+    strain_mass_twists_into(eps, lengths, joints, h_root, mass_sec, Mff, H, xi)
+
+
+@njit(cache=True, no_cpython_wrapper=True, no_cfunc_wrapper=True)
+def strain_mass_twists_into(eps, lengths, joints, h_root, mass_sec, Mff, H, xi):
+    """:func:`strain_mass_into`, leaving the nodes ``H`` (3 ne, 4, 3) and the twists ``xi``
+    (4 ne, 2, 6) of every strain at its element's mid (0) and end (1) node in the given arrays:
+    the twist ``(u, theta)`` moves a node rigidly, ``delta p = u + theta x p``,
+    ``delta w_i = theta x w_i``; nodes outboard of the element's end share the end twist."""
+    ne = lengths.shape[0]
+    ns = 4 * ne
     A = np.empty((4, 4))
     A2 = np.empty((4, 4))
     A3 = np.empty((4, 4))
@@ -143,7 +154,6 @@ def strain_mass_into(eps, lengths, joints, h_root, mass_sec, Mff):
     D = np.empty((4, 3))
     unit = np.zeros(4)
     cf = np.empty((2, 4))
-    xi = np.empty((ns, 2, 6))  # twists of each strain at its element's mid (0) and end (1) node
     Ip = np.empty((ne, 7, 6, 6))  # weighted pair forms W_nm I_nm of each element
     Cmp = np.zeros((6, 6))  # composite of the elements outboard of the current one
     MR = np.empty((4, 3))

@@ -28,8 +28,8 @@ import numba
 import numpy as np
 from numba import njit, types
 
-from ..beam.mass import strain_mass_into
-from ..system import evaluate, evaluate_energies, evaluate_function_type, evaluate_residual, evaluation_workspace
+from ..system import (evaluate, evaluate_energies, evaluate_function_type, evaluate_residual, evaluation_workspace,
+                      step_mass_into)
 
 
 @dataclass(frozen=True)
@@ -78,7 +78,8 @@ class NewtonSettings:
     part is taken against the largest rate of the component's block. The tangent is refreshed
     when an iteration contracts the error by less than ``contraction`` or when a step needs more
     than ``refresh_after`` iterations (fixed steps: blended with the stored one by
-    ``refresh_blend``, see :func:`_march`). Fixed steps move the tangent's structural mass block to
+    ``refresh_blend``, see :func:`_march`). Fixed steps move the tangent's mass columns (structural
+    and apparent mass) to
     the predicted configuration (an analytic O(ne^2) update, no residual evaluations) before a
     step whose predecessor needed more than ``mass_update_after`` iterations (``max_iter`` or
     more: never). ``broyden`` (error-controlled steps only) updates the stored inverse between
@@ -622,6 +623,63 @@ def _newton_schur(ev, x1, v1, a1, t1, cx, cv, ns, LU, piv, Di, BDi, DiC, env_Di,
     return converged, its, improved
 
 
+@njit(cache=True, inline="always")  # glue: inlined into march
+def _inflow_directions(BDi, Di, sa, ns, i_strip, beta_s, delta_s, env_DiC):
+    """``beta_s[e] = B D^-1 u_e`` and ``delta_s[e] = D^-1 u_e`` for the inflow gradient direction
+    ``u_e`` of strip ``e`` (``b_e c`` in its inflow rows, zero elsewhere), and the envelopes of
+    ``D^-1 C`` widened to the strains that strip ``e``'s rows can reach (its own element and the
+    ones upstream), which the step's updates of ``C`` fill (see :func:`_step_matrix`)."""
+    nst = beta_s.shape[0]
+    N = sa.infl_b.shape[0]
+    m = Di.shape[0]
+    for e in range(nst):
+        b = sa.strip_b[e]
+        c0 = i_strip + e * N
+        for i in range(ns):
+            acc = 0.0
+            for k in range(N):
+                acc += BDi[i, c0 + k] * sa.infl_c[k]
+            beta_s[e, i] = b * acc
+        for r in range(m):
+            acc = 0.0
+            for k in range(N):
+                acc += Di[r, c0 + k] * sa.infl_c[k]
+            delta_s[e, r] = b * acc
+            if acc != 0.0:
+                env_DiC[r, 0] = 0
+                env_DiC[r, 1] = max(env_DiC[r, 1], 4 * (e + 1))
+
+
+@njit(cache=True, inline="always")  # glue: inlined into march
+def _step_matrix(Zref, Mnow, Mref, DiC, beta_s, delta_s, moved, Z, DiCs):
+    """The step's Schur complement ``Z`` and ``D^-1 C`` (``DiCs``) with the strain-acceleration
+    columns moved from the stored tangent's (``Mref``) to this configuration's (``Mnow``, both
+    from :func:`~piezowing.system.step_mass_into`): ``Z = Zref + dM - sum_e beta_e dG_e``,
+    ``DiCs = DiC + sum_e delta_e dG_e`` (``dM``, ``dG``: the strain block's and the inflow
+    rows' changes; the first-order block ``D`` and ``B`` stay those of the stored tangent)."""
+    ns = Z.shape[0]
+    nst = beta_s.shape[0]
+    m = DiC.shape[0]
+    for i in range(ns):
+        for j in range(ns):
+            Z[i, j] = Zref[i, j] + Mnow[i, j] - Mref[i, j] if moved else Zref[i, j]
+    for r in range(m):
+        for j in range(ns):
+            DiCs[r, j] = DiC[r, j]
+    if moved:
+        for e in range(nst):
+            for i in range(ns):
+                f = beta_s[e, i]
+                if f != 0.0:
+                    for j in range(ns):
+                        Z[i, j] -= f * (Mnow[ns + e, j] - Mref[ns + e, j])
+            for r in range(m):
+                f = delta_s[e, r]
+                if f != 0.0:
+                    for j in range(ns):
+                        DiCs[r, j] += f * (Mnow[ns + e, j] - Mref[ns + e, j])
+
+
 def _march(ev, mass_fn, schur_fn, x, v, a, at, t, h, n_steps, out_every, am, af, beta, gamma, rtol, max_iter, contraction,
           refresh_after, mass_after, atol, xscale, S, Di, BDi, DiC, Zref, Mref, flags, W, p_prev, sa, out_t, out_x,
           out_v, out_a, out_e, i_out, block_start, predictor, theta, a_hist, energy, blend):
@@ -633,12 +691,19 @@ def _march(ev, mass_fn, schur_fn, x, v, a, at, t, h, n_steps, out_every, am, af,
     holds the powers at the start of the step.
 
     The Newton matrix of a step is the stored tangent ``S`` (difference columns, refreshed
-    lazily) with its structural strain-mass block moved to the step's predicted configuration:
-    ``Z = Zref + M(eps_pred) - Mref`` for the Schur complement ``Zref = A - B D^-1 C`` of ``S``
-    (strain block ``A``, first-order block ``D``), ``Mref`` the analytic mass at the refresh
-    (:func:`~piezowing.beam.mass.strain_mass_into`). The mass block drifts fastest with the
+    lazily) with its strain-acceleration columns moved to the step's predicted configuration.
+    Those columns are analytic (:func:`~piezowing.system.step_mass_into`): the structural mass
+    and the strips' apparent mass in the strain rows, rank-one gradients ``b_e c G_e`` in the
+    inflow rows of strip ``e``. For the Schur complement ``Zref = A - B D^-1 C`` of ``S``
+    (strain block ``A``, first-order block ``D``) the step solves with
+    ``Z = Zref + dM - sum_e (B D^-1 b_e c) dG_e`` and ``D^-1 C + sum_e (D^-1 b_e c) dG_e``
+    (:func:`_step_matrix`), ``dM``, ``dG`` the changes from ``Mref`` (the analytic columns at
+    the refresh) to the predicted configuration. The mass block drifts fastest with the
     configuration: on the seed wing's limit cycle a tangent one step old contracts Newton by
     ~0.2 per iteration, ~0.04 with the mass moved, and after 80 steps >1 (diverging) against ~0.2.
+    With the structural mass alone moved, the 100 s limit cycle at 72.5 m/s needed 5.46
+    iterations per step and 2 refreshes (4163 without blending); with the apparent mass and the
+    inflow rows moved too, 3.90 and none.
     ``Z`` is factored again before a step whose predecessor needed more than ``mass_after``
     iterations. ``flags[0] == 0`` means ``S`` is new (from the caller): its blocks ``Di``,
     ``BDi``, ``DiC``, ``Zref`` and ``Mref`` are built first. A routine refresh and the first
@@ -668,7 +733,7 @@ def _march(ev, mass_fn, schur_fn, x, v, a, at, t, h, n_steps, out_every, am, af,
     x1 = np.empty(n)
     v1 = np.empty(n)
     LU = np.empty((ns, ns))
-    Mnow = np.empty((ns, ns))
+    Mnow = np.empty_like(Mref)
     Sold = np.empty((n, ns))
     piv = np.empty(ns, dtype=np.int64)
     env_Di = np.zeros((n - ns, 2), dtype=np.int64)
@@ -678,14 +743,21 @@ def _march(ev, mass_fn, schur_fn, x, v, a, at, t, h, n_steps, out_every, am, af,
     pw = np.zeros(7)
     S0 = np.empty((0, 0))
     e0 = np.empty(0)
+    nst = Mref.shape[0] - ns  # strips whose inflow rows follow the configuration (see step_mass_into)
+    i_strip = sa.port_Cp.shape[0] + sa.rl_R.shape[0]  # first inflow state within the first-order block
+    n_infl = sa.infl_b.shape[0]
+    DiCs = np.empty_like(DiC)  # D^-1 C of the step's matrix (DiC: that of the stored tangent)
+    beta_s = np.zeros((nst, ns))  # B D^-1 applied to strip e's inflow gradient direction b_e c
+    delta_s = np.zeros((nst, n - ns))  # D^-1 applied to it
     if flags[0] == 0:
         # n >= 0: a run-time True (a literal argument would compile another specialization)
         if not schur_fn(S, ns, Di, BDi, DiC, Zref, n >= 0):
             return 1, 0, t, i_out, n_refresh, n_iter_total
-        mass_fn(x[:ns], sa.lengths, sa.joints, sa.h_root, sa.mass_sec, Mref)
+        mass_fn(x[:ns], sa, Mref)
         flags[0] = 1
     row_envelopes(Di, env_Di)
     row_envelopes(DiC, env_DiC)
+    _inflow_directions(BDi, Di, sa, ns, i_strip, beta_s, delta_s, env_DiC)
     mass_due = True  # the step tangent is factored before the first step
     for step in range(n_steps):
         t1 = t + h
@@ -740,10 +812,11 @@ def _march(ev, mass_fn, schur_fn, x, v, a, at, t, h, n_steps, out_every, am, af,
                     return 1, step, t, i_out, n_refresh, n_iter_total
                 row_envelopes(Di, env_Di)
                 row_envelopes(DiC, env_DiC)
+                _inflow_directions(BDi, Di, sa, ns, i_strip, beta_s, delta_s, env_DiC)
                 # the mass at this configuration; a blended tangent carries the same blend of the
                 # two masses, which the step's matrix then moves to this one
-                mass_fn(x1[:ns], sa.lengths, sa.joints, sa.h_root, sa.mass_sec, Mnow)
-                for i in range(ns):
+                mass_fn(x1[:ns], sa, Mnow)
+                for i in range(ns + nst):
                     for j in range(ns):
                         Mref[i, j] = (1.0 - wn) * Mref[i, j] + wn * Mnow[i, j] if wn < 1.0 else Mnow[i, j]
                 moved = wn < 1.0
@@ -754,19 +827,17 @@ def _march(ev, mass_fn, schur_fn, x, v, a, at, t, h, n_steps, out_every, am, af,
                 # (mass_after >= max_iter: never moved, the stored tangent as it is)
                 moved = mass_after < max_iter
                 if moved:
-                    mass_fn(x1[:ns], sa.lengths, sa.joints, sa.h_root, sa.mass_sec, Mnow)
+                    mass_fn(x1[:ns], sa, Mnow)
             if need_refresh_now or mass_due:
                 # the step's matrix, factored for this step and the next ones
-                for i in range(ns):
-                    for j in range(ns):
-                        LU[i, j] = Zref[i, j] + Mnow[i, j] - Mref[i, j] if moved else Zref[i, j]
+                _step_matrix(Zref, Mnow, Mref, DiC, beta_s, delta_s, moved, LU, DiCs)
                 mass_due = False
                 if not lu_factor_into(LU, piv):
                     if need_refresh_now:
                         return 1, step, t, i_out, n_refresh, n_iter_total
                     need_refresh = True  # not a failure yet: the retry refreshes the tangent
                     continue
-            converged, it_used, improved = _newton_schur(ev, x1, v1, a1, t1, cx, cv, ns, LU, piv, Di, BDi, DiC, env_Di,
+            converged, it_used, improved = _newton_schur(ev, x1, v1, a1, t1, cx, cv, ns, LU, piv, Di, BDi, DiCs, env_Di,
                                                          env_DiC, atol, rtol, vref, max_iter, contraction, sa, ws,
                                                          S0, e0, g)
             n_iter_total += it_used
@@ -805,8 +876,8 @@ _MARCH_PARAMETERS = tuple(inspect.signature(_march).parameters)[3:]
 def march(*args):
     """The compiled fixed-step loop :func:`_march` on ``args`` (its arguments after the functions).
 
-    The loop receives :func:`~piezowing.system.evaluate`, the analytic mass
-    (:func:`~piezowing.beam.mass.strain_mass_into`) and the Schur blocks (:func:`schur_parts`)
+    The loop receives :func:`~piezowing.system.evaluate`, the analytic mass columns
+    (:func:`~piezowing.system.step_mass_into`) and the Schur blocks (:func:`schur_parts`)
     as first-class functions (:func:`_march_function_types`) and calls their compiled code
     through pointers: the loop's own compiled code then holds no copy of them (nor of the
     kinematics), which Numba would otherwise link in, optimize and generate again (the loop's
@@ -822,19 +893,19 @@ def march(*args):
     if kernel is None:
         kernel = njit(_march_function_types(key) + key, cache=True, no_cfunc_wrapper=True)(_march)
         _MARCH_KERNELS[key] = kernel
-    return kernel(evaluate, strain_mass_into, schur_parts, *args)
+    return kernel(evaluate, step_mass_into, schur_parts, *args)
 
 
 def _march_function_types(key):
     """First-class function types of the kernels :func:`_march` calls through pointers
-    (:func:`~piezowing.system.evaluate`, :func:`~piezowing.beam.mass.strain_mass_into`,
+    (:func:`~piezowing.system.evaluate`, :func:`~piezowing.system.step_mass_into`,
     :func:`schur_parts`), for the loop's argument types ``key``."""
     arg = dict(zip(_MARCH_PARAMETERS, key))
     sa_type = arg["sa"]
     field = dict(zip(sa_type.fields, sa_type.types))
     m2 = arg["S"]  # the tangent: float64, 2-D, C order, as all the matrices the loop passes on
     v1 = arg["x"]
-    mass = types.FunctionType(types.none(v1, field["lengths"], field["joints"], field["h_root"], field["mass_sec"], m2))
+    mass = types.FunctionType(types.none(v1, sa_type, m2))
     schur = types.FunctionType(types.boolean(m2, types.int64, m2, m2, m2, m2, types.boolean))
     return evaluate_function_type(sa_type), mass, schur
 
