@@ -33,7 +33,7 @@ import numpy as np
 from numba import njit, types
 
 from .beam.kinematics import adjoint, forward, forward_into, inertial_forces
-from .beam.mass import strain_mass_twists_into
+from .beam.mass import fill_across_elements, strain_mass_twists_into
 
 
 PORT_NETWORK = 0
@@ -367,80 +367,157 @@ def aero_strips(t, H, Hd, Hdd, lam, lamd, sa, F, r_in):
 
 
 @njit(cache=True, no_cpython_wrapper=True, no_cfunc_wrapper=True)
-def _apparent_mass_add(H, xi, sa, Mff, G):
+def _apparent_mass_add(H, xi, sa, Mff, G, psi_col, psi_row):
     """Add the strips' apparent (non-circulatory) mass ``d r_strain / d A_strain`` to ``Mff`` and
-    put the inflow rows' strain-acceleration gradients in ``G``.
+    put the inflow rows' strain-acceleration gradients in ``G``; O(ne^2).
 
     Strip ``e`` (mid node ``n``) has the plunge acceleration ``zdd = a_z . pddot_n`` and the pitch
-    acceleration ``add = a_x . alpha``; in twist coordinates (``xi`` of
-    :func:`~piezowing.beam.mass.strain_mass_twists_into`) ``dzdd/dA_d = (a_z, p_n x a_z) . xi_d(n)``
-    and ``dadd/dA_d = (0, a_x) . xi_d(n)``. Its lift ``-pi rho b^2 (zdd + d add)`` and moment
-    about the reference axis ``-pi rho b^2 (d zdd + (d^2 + b^2/8) add)`` act at the element's
-    nodes with the lumping weights of :func:`aero_strips`, i.e. on the twists ``xi_c(n_k)``:
-    ``Mff[c, d] += pi rho b^2 (P_z(c) (Q_z(d) + d Q_t(d)) + P_t(c) (d Q_z(d) + (d^2 + b^2/8) Q_t(d)))``.
-    The inflow rows of strip ``e`` are ``d r_in[e N + i] / d A_d = b c_i G[e, d]`` with
-    ``G[e, d] = Q_z(d) - (b/2 - d) Q_t(d)``. No strips (or no inflow states): nothing added.
+    acceleration ``add = a_x . alpha``: in twist coordinates (``xi`` of
+    :func:`~piezowing.beam.mass.strain_mass_twists_into`) ``dzdd/dA_d = z_n . xi_d(n)`` with
+    ``z_n = (a_z, p_n x a_z)`` and ``dadd/dA_d = t . xi_d(n)`` with ``t = (0, a_x)``. Its lift
+    ``-pi rho b^2 (zdd + d add)`` and moment about the reference axis
+    ``-pi rho b^2 (d zdd + (d^2 + b^2/8) add)`` act on the element's nodes with the lumping
+    weights ``w_k`` of :func:`aero_strips`, i.e. on the twists ``xi_c(n_k)`` through the columns
+    ``L_k = w_k [(a_z, p_k x a_z), t]``: strip ``e`` adds ``xi_c(n_k)^T L_k R xi_d(n)`` with
+    ``R = pi rho b^2 [[1, d], [d, d^2 + b^2/8]] [z_n; t]``. A strain upstream of the strip moves
+    all its nodes by its end twist ``X_c``, so the strips outboard of an element act on its
+    strains through the composite ``sum_e (sum_k L_k) R`` (as the structural mass's composite
+    inertia; not symmetric here, hence a row and a column vector per strain). The inflow rows of
+    strip ``e`` are ``d r_in[e N + i] / d A_d = b c_i G[e, d]``,
+    ``G[e, d] = (z_n - (b/2 - d) t) . xi_d(n)``. No strips or no inflow states: nothing added.
+    The entries across elements are added to ``psi_col``, ``psi_row`` (the structural ``Psi_d``
+    of :func:`~piezowing.beam.mass.fill_across_elements`), not to ``Mff``.
     """
     ne = sa.lengths.shape[0]
+    ns = 4 * ne
     nst = sa.strip_b.shape[0]
     if nst == 0 or sa.infl_b.shape[0] == 0:
         return
-    if G.shape[0] != nst:
+    if G.shape[0] != nst or nst > ne:
         raise ValueError("step_mass_into: M needs 4 ne + n_strip rows for a model with inflow states")
     rho = sa.aero_rho
-    Qz = np.empty(4 * ne)
-    Qt = np.empty(4 * ne)
-    Pz = np.empty(4 * ne)
-    Pt = np.empty(4 * ne)
-    bz = np.empty((3, 6))
-    for e in range(nst):
-        n = 3 * e + 1
-        b = sa.strip_b[e]
-        dd = sa.strip_d[e]
-        ct = math.cos(sa.strip_theta[e])
-        st = math.sin(sa.strip_theta[e])
-        ax0 = H[n, 1, 0]
-        ax1 = H[n, 1, 1]
-        ax2 = H[n, 1, 2]
-        az0 = -st * H[n, 2, 0] + ct * H[n, 3, 0]
-        az1 = -st * H[n, 2, 1] + ct * H[n, 3, 1]
-        az2 = -st * H[n, 2, 2] + ct * H[n, 3, 2]
-        le = sa.lengths[e]
-        for k in range(3):
-            p0 = H[3 * e + k, 0, 0]
-            p1 = H[3 * e + k, 0, 1]
-            p2 = H[3 * e + k, 0, 2]
-            w = _WLUMP[k] * le
-            bz[k, 0] = w * az0
-            bz[k, 1] = w * az1
-            bz[k, 2] = w * az2
-            bz[k, 3] = w * (p1 * az2 - p2 * az1)
-            bz[k, 4] = w * (p2 * az0 - p0 * az2)
-            bz[k, 5] = w * (p0 * az1 - p1 * az0)
-        nc = 4 * (e + 1)
-        for c in range(nc):
-            tw = xi[c, 0] if c >= 4 * e else xi[c, 1]  # the twist at the mid node n
-            Qz[c] = bz[1, 0] * tw[0] + bz[1, 1] * tw[1] + bz[1, 2] * tw[2] + bz[1, 3] * tw[3] + bz[1, 4] * tw[4] + bz[1, 5] * tw[5]
-            Qz[c] /= _WLUMP[1] * le
-            Qt[c] = ax0 * tw[3] + ax1 * tw[4] + ax2 * tw[5]
-            te = xi[c, 1]  # at the end node (and at the start node for strains upstream)
-            pz = bz[1, 0] * tw[0] + bz[1, 1] * tw[1] + bz[1, 2] * tw[2] + bz[1, 3] * tw[3] + bz[1, 4] * tw[4] + bz[1, 5] * tw[5]
-            pz += bz[2, 0] * te[0] + bz[2, 1] * te[1] + bz[2, 2] * te[2] + bz[2, 3] * te[3] + bz[2, 4] * te[4] + bz[2, 5] * te[5]
-            pt = _WLUMP[1] * (ax0 * tw[3] + ax1 * tw[4] + ax2 * tw[5]) + _WLUMP[2] * (ax0 * te[3] + ax1 * te[4] + ax2 * te[5])
-            if c < 4 * e:
-                pz += bz[0, 0] * te[0] + bz[0, 1] * te[1] + bz[0, 2] * te[2] + bz[0, 3] * te[3] + bz[0, 4] * te[4] + bz[0, 5] * te[5]
-                pt += _WLUMP[0] * (ax0 * te[3] + ax1 * te[4] + ax2 * te[5])
-            Pz[c] = pz
-            Pt[c] = pt * le
-        ma = math.pi * rho * b * b
-        m11 = dd * dd + b * b / 8.0
-        for c in range(nc):
-            fz = ma * Pz[c]
-            ft = ma * Pt[c]
-            for d in range(nc):
-                Mff[c, d] += fz * (Qz[d] + dd * Qt[d]) + ft * (dd * Qz[d] + m11 * Qt[d])
-        for d in range(4 * ne):
-            G[e, d] = Qz[d] - (0.5 * b - dd) * Qt[d] if d < nc else 0.0
+    Cmp = np.zeros((6, 6))  # composite sum_e Lsum_e R_e of the strips outboard of the current element
+    F = np.empty((6, 6))
+    R = np.empty((2, 6))
+    Lw = np.empty((3, 6, 2))  # L_0, L_1, L_2
+    L1 = Lw[1]
+    L2 = Lw[2]
+    tv = np.zeros(6)
+    zn = np.empty(6)
+    gv = np.empty(6)
+    psi = psi_col  # column vectors: M[c, d] += X_c . psi[d] for c upstream of d
+    phi = psi_row  # row vectors: M[d, c] += phi[d] . X_c for c upstream of d
+    cx = np.empty((4, 6))
+    lx = np.empty((4, 2))
+    for i in range(nst):
+        for d in range(ns):
+            G[i, d] = 0.0
+    for e in range(ne - 1, -1, -1):
+        strip = e < nst
+        if strip:
+            n = 3 * e + 1
+            b = sa.strip_b[e]
+            dd = sa.strip_d[e]
+            ct = math.cos(sa.strip_theta[e])
+            st = math.sin(sa.strip_theta[e])
+            tv[3] = H[n, 1, 0]  # t = (0, a_x)
+            tv[4] = H[n, 1, 1]
+            tv[5] = H[n, 1, 2]
+            az0 = -st * H[n, 2, 0] + ct * H[n, 3, 0]
+            az1 = -st * H[n, 2, 1] + ct * H[n, 3, 1]
+            az2 = -st * H[n, 2, 2] + ct * H[n, 3, 2]
+            le = sa.lengths[e]
+            ma = math.pi * rho * b * b
+            m11 = dd * dd + b * b / 8.0
+            # z_n, R, and L_1, L_2, Lsum (the start node's L_0 sees upstream strains only)
+            p0 = H[n, 0, 0]
+            p1 = H[n, 0, 1]
+            p2 = H[n, 0, 2]
+            zn[0] = az0
+            zn[1] = az1
+            zn[2] = az2
+            zn[3] = p1 * az2 - p2 * az1
+            zn[4] = p2 * az0 - p0 * az2
+            zn[5] = p0 * az1 - p1 * az0
+            for q in range(6):
+                tq = tv[q]
+                R[0, q] = ma * (zn[q] + dd * tq)
+                R[1, q] = ma * (dd * zn[q] + m11 * tq)
+                gv[q] = zn[q] - (0.5 * b - dd) * tq
+            for q in range(6):
+                for r in range(6):
+                    F[q, r] = 0.0
+            for k in range(3):
+                m = 3 * e + k
+                pk0 = H[m, 0, 0]
+                pk1 = H[m, 0, 1]
+                pk2 = H[m, 0, 2]
+                w = _WLUMP[k] * le
+                Lk = Lw[k]
+                Lk[0, 0] = w * az0
+                Lk[1, 0] = w * az1
+                Lk[2, 0] = w * az2
+                Lk[3, 0] = w * (pk1 * az2 - pk2 * az1)
+                Lk[4, 0] = w * (pk2 * az0 - pk0 * az2)
+                Lk[5, 0] = w * (pk0 * az1 - pk1 * az0)
+                for q in range(6):
+                    Lk[q, 1] = w * tv[q]
+                    for r in range(6):
+                        F[q, r] += Lk[q, 0] * R[0, r] + Lk[q, 1] * R[1, r]
+        for jd in range(4):
+            d = 4 * e + jd
+            X = xi[d, 1]
+            Xm = xi[d, 0]
+            for q in range(6):
+                acc = 0.0
+                acct = 0.0
+                for r in range(6):
+                    acc += Cmp[q, r] * X[r]
+                    acct += Cmp[r, q] * X[r]
+                cx[jd, q] = acc
+                psi[d, q] += acc
+                phi[d, q] += acct
+            if strip:
+                for q in range(6):
+                    acc = 0.0
+                    for r in range(6):
+                        acc += F[q, r] * Xm[r]
+                    psi[d, q] += acc
+                l0 = 0.0
+                l1 = 0.0
+                for q in range(6):
+                    l0 += L1[q, 0] * Xm[q] + L2[q, 0] * X[q]
+                    l1 += L1[q, 1] * Xm[q] + L2[q, 1] * X[q]
+                lx[jd, 0] = l0
+                lx[jd, 1] = l1
+                for q in range(6):
+                    phi[d, q] += R[0, q] * l0 + R[1, q] * l1
+        # the element's own 4 x 4 block: outboard strips through the end twists, its strip directly
+        for jc in range(4):
+            c = 4 * e + jc
+            for jd in range(4):
+                d = 4 * e + jd
+                acc = 0.0
+                for q in range(6):
+                    acc += xi[c, 1, q] * cx[jd, q]
+                if strip:
+                    r0 = 0.0
+                    r1 = 0.0
+                    for q in range(6):
+                        r0 += R[0, q] * xi[d, 0, q]
+                        r1 += R[1, q] * xi[d, 0, q]
+                    acc += lx[jc, 0] * r0 + lx[jc, 1] * r1
+                Mff[c, d] += acc
+        if strip:
+            for q in range(6):
+                for r in range(6):
+                    Cmp[q, r] += F[q, r]
+            for d in range(4 * (e + 1)):
+                tw = xi[d, 0] if d >= 4 * e else xi[d, 1]
+                acc = 0.0
+                for q in range(6):
+                    acc += gv[q] * tw[q]
+                G[e, d] = acc
 
 
 @njit(cache=True)  # Python (tests) and, through its C wrapper, the fixed-step loop call it
@@ -454,8 +531,11 @@ def step_mass_into(eps, sa, M):
     ns = 4 * ne
     H = np.empty((3 * ne, 4, 3))
     xi = np.empty((ns, 2, 6))
-    strain_mass_twists_into(eps, sa.lengths, sa.joints, sa.h_root, sa.mass_sec, M[:ns], H, xi)
-    _apparent_mass_add(H, xi, sa, M[:ns], M[ns:])
+    psi = np.empty((ns, 6))
+    strain_mass_twists_into(eps, sa.lengths, sa.joints, sa.h_root, sa.mass_sec, M[:ns], H, xi, psi)
+    phi = psi.copy()
+    _apparent_mass_add(H, xi, sa, M[:ns], M[ns:], psi, phi)
+    fill_across_elements(xi, psi, phi, M[:ns])
 
 
 @njit(cache=True, inline="always")  # one call site (evaluate); kept apart for reading

@@ -1,6 +1,7 @@
 """The analytic strain mass block (composite inertias) against the explicit J^T M J."""
 
 import numpy as np
+import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -69,13 +70,30 @@ def _exact_acceleration_columns(sa, x, v):
     return mass_columns(x, v, 0.0, sa)
 
 
-def test_step_mass_is_the_exact_strain_acceleration_block_with_aerodynamics():
+def _kinked_wing():
+    """The seed wing as three segments with sweep, dihedral and a fixed twist at the joints,
+    the reference axis ahead of mid-chord, a root angle of attack and a zero-lift angle."""
+    c = pw.load_case("seed_wing_lco_harvesting")
+    seg = c.beam.segments[0]
+    segs = [seg.model_copy(update={"length_m": 3.0, "n_elements": 3}),
+            seg.model_copy(update={"length_m": 3.0, "n_elements": 4, "sweep_deg": 20.0, "dihedral_deg": 10.0}),
+            seg.model_copy(update={"length_m": 2.0, "n_elements": 2, "sweep_deg": -15.0, "dihedral_deg": 25.0,
+                                   "twist_deg": 5.0})]
+    aero = c.aerodynamics.model_copy(update={"reference_axis_from_le_m": 0.15, "root_aoa_deg": 4.0,
+                                             "zero_lift_aoa_deg": -2.0, "n_inflow_states": 4})
+    return c.model_copy(update={"beam": c.beam.model_copy(update={"segments": segs}), "aerodynamics": aero})
+
+
+@pytest.mark.parametrize("which", ["seed_wing", "kinked"])
+def test_step_mass_is_the_exact_strain_acceleration_block_with_aerodynamics(which):
     """step_mass_into (structural + apparent mass, and the inflow rows' gradients) against
-    d r / d A by unit differences of the residual (exact: the residual is linear in A), on the
-    seed wing in flow at a large deformation."""
+    d r / d A by unit differences of the residual (exact: the residual is linear in A), in flow
+    at a large deformation: the seed wing, and a swept, kinked, twisted wing with the reference
+    axis off mid-chord (the apparent mass's offset terms)."""
     from piezowing.system import sizes, step_mass_into
 
-    sa = build_model(pw.load_case("seed_wing_lco_harvesting")).arrays
+    case = pw.load_case("seed_wing_lco_harvesting") if which == "seed_wing" else _kinked_wing()
+    sa = build_model(case).arrays
     ns, npo, nrl, n = sizes(sa)
     rng = np.random.default_rng(3)
     x = np.zeros(n)
@@ -88,7 +106,7 @@ def test_step_mass_is_the_exact_strain_acceleration_block_with_aerodynamics():
     scale = np.abs(MA[:ns, :ns]).max()
     # the same terms summed in another order: round-off (2e-13 of the largest entry measured)
     assert np.abs(M[:ns] - MA[:ns, :ns]).max() < 1e-11 * scale
-    # the apparent mass matters: the structural mass alone is ~10 % off (14 % measured)
+    # the apparent mass matters: the structural mass alone is ~10 % off (14 % measured, seed wing)
     Ms = np.zeros((ns, ns))
     strain_mass_into(x[:ns].copy(), sa.lengths, sa.joints, sa.h_root, sa.mass_sec, Ms)
     assert np.abs(Ms - MA[:ns, :ns]).max() > 0.02 * scale

@@ -130,15 +130,37 @@ def strain_mass_into(eps, lengths, joints, h_root, mass_sec, Mff):
     ne = lengths.shape[0]
     H = np.empty((3 * ne, 4, 3))
     xi = np.empty((4 * ne, 2, 6))
-    strain_mass_twists_into(eps, lengths, joints, h_root, mass_sec, Mff, H, xi)
+    psi = np.empty((4 * ne, 6))
+    strain_mass_twists_into(eps, lengths, joints, h_root, mass_sec, Mff, H, xi, psi)
+    fill_across_elements(xi, psi, psi, Mff)
 
 
 @njit(cache=True, no_cpython_wrapper=True, no_cfunc_wrapper=True)
-def strain_mass_twists_into(eps, lengths, joints, h_root, mass_sec, Mff, H, xi):
-    """:func:`strain_mass_into`, leaving the nodes ``H`` (3 ne, 4, 3) and the twists ``xi``
-    (4 ne, 2, 6) of every strain at its element's mid (0) and end (1) node in the given arrays:
-    the twist ``(u, theta)`` moves a node rigidly, ``delta p = u + theta x p``,
-    ``delta w_i = theta x w_i``; nodes outboard of the element's end share the end twist."""
+def fill_across_elements(xi, psi_col, psi_row, Mff):
+    """The entries of strains of different elements, ``c`` upstream of ``d``:
+    ``Mff[c, d] = X_c . psi_col[d]`` and ``Mff[d, c] = X_c . psi_row[d]`` (``X_c`` the end twist
+    of ``c``; for the symmetric structural mass both vectors are ``Psi_d``)."""
+    ns = xi.shape[0]
+    for d in range(ns):
+        ed = d // 4
+        for c in range(4 * ed):
+            a1 = 0.0
+            a2 = 0.0
+            for i in range(6):
+                a1 += xi[c, 1, i] * psi_col[d, i]
+                a2 += xi[c, 1, i] * psi_row[d, i]
+            Mff[c, d] = a1
+            Mff[d, c] = a2
+
+
+@njit(cache=True, no_cpython_wrapper=True, no_cfunc_wrapper=True)
+def strain_mass_twists_into(eps, lengths, joints, h_root, mass_sec, Mff, H, xi, psi):
+    """:func:`strain_mass_into` within each element's 4 x 4 block, leaving the nodes ``H``
+    (3 ne, 4, 3), the twists ``xi`` (4 ne, 2, 6) of every strain at its element's mid (0) and end
+    (1) node, and the vectors ``psi`` (4 ne, 6) that give the entries across elements
+    (:func:`fill_across_elements`) in the given arrays. The twist ``(u, theta)`` moves a node
+    rigidly, ``delta p = u + theta x p``, ``delta w_i = theta x w_i``; nodes outboard of the
+    element's end share the end twist."""
     ne = lengths.shape[0]
     ns = 4 * ne
     A = np.empty((4, 4))
@@ -160,7 +182,6 @@ def strain_mass_twists_into(eps, lengths, joints, h_root, mass_sec, Mff, H, xi):
     N = np.empty((3, 3))
     alpha = np.empty(6)
     beta = np.empty(6)
-    psi = np.empty((ns, 6))
     # forward: nodes, twists and the pair forms
     for e in range(ne):
         n0 = 3 * e
@@ -248,12 +269,3 @@ def strain_mass_twists_into(eps, lengths, joints, h_root, mass_sec, Mff, H, xi):
             for i in range(6):
                 for j in range(6):
                     Cmp[i, j] += Ip[e, p, i, j]
-    # strains of earlier elements: M[c, d] = xi_c(end) . Psi_d (and its transpose)
-    for d in range(ns):
-        ed = d // 4
-        for c in range(4 * ed):
-            acc = 0.0
-            for i in range(6):
-                acc += xi[c, 1, i] * psi[d, i]
-            Mff[c, d] = acc
-            Mff[d, c] = acc
