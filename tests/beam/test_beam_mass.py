@@ -127,4 +127,6 @@ def test_step_mass_without_aerodynamics_is_the_structural_mass():
     step_mass_into(eps, sa, M)
     Ms = np.zeros((ns, ns))
     strain_mass_into(eps, sa.lengths, sa.joints, sa.h_root, sa.mass_sec, Ms)
-    assert np.array_equal(M, Ms)  # the same code, no aerodynamic terms: identical
+    # the same code and no aerodynamic terms: equal up to the last bits of differently compiled
+    # copies (the two callers are optimized separately)
+    assert np.abs(M - Ms).max() <= 1e-14 * np.abs(Ms).max()
