@@ -101,7 +101,9 @@ class NewtonSettings:
     refresh_after: int = 7
     # 2: the mass update every step on the limit cycle (4 / 5 / 6: 206 / 244 / 286 us per step
     # against 175-186), and rarely on gentle motions (2 iterations per step), where it would cost
-    # ~25 us per step for nothing
+    # ~25 us per step for nothing. Re-checked with the apparent mass moved too (20 s of the cycle
+    # from the static start): 2 / 3 / 4 -> 3.81 / 4.55 / 5.10 iterations per step, 0 / 755 / 622
+    # refreshes
     mass_update_after: int = 2
     # predictor of a step's acceleration (fixed steps): "error_feedback" is the previous
     # acceleration plus ``predictor_feedback`` times the previous step's predictor error
@@ -115,7 +117,11 @@ class NewtonSettings:
     # the seed wing's 100 s limit cycle (72.5 m/s) 1.0 refreshes twice per cycle for good (4163
     # refreshes, 5.13 iterations per step); 0.5 settles after the first (2 refreshes, 5.46
     # iterations). First 20 s, blend 0.2 / 0.3 / 0.4 / 0.5 / 0.7 / 1.0: 104 / 30 / 2 / 2 / 756 /
-    # 773 refreshes and retries, 5.28 / 5.06 / 5.27 / 5.30 / 5.23 / 5.00 iterations per step
+    # 773 refreshes and retries, 5.28 / 5.06 / 5.27 / 5.30 / 5.23 / 5.00 iterations per step.
+    # (Those figures are from before the apparent mass was moved with the configuration; since,
+    # the 72.5 m/s cycle needs no refresh at all, and blending matters on the more violent 80 m/s
+    # cycle: 20 s, 1.0 / 0.5 -> 2123 / 130 refreshes, 6.3 / 4.7 s; at 90 m/s 234 / 211
+    # refreshes for 3.06 / 3.60 iterations per step)
     refresh_blend: float = 0.5
     broyden: bool = True
 
@@ -656,7 +662,8 @@ def _step_matrix(Zref, Mnow, Mref, DiC, beta_s, delta_s, moved, Z, DiCs):
     columns moved from the stored tangent's (``Mref``) to this configuration's (``Mnow``, both
     from :func:`~piezowing.system.step_mass_into`): ``Z = Zref + dM - sum_e beta_e dG_e``,
     ``DiCs = DiC + sum_e delta_e dG_e`` (``dM``, ``dG``: the strain block's and the inflow
-    rows' changes; the first-order block ``D`` and ``B`` stay those of the stored tangent)."""
+    rows' changes; the first-order block ``D`` and ``B`` stay those of the stored tangent).
+    Strip ``e``'s gradient reaches the strains of elements ``0..e`` only (``4 (e + 1)``)."""
     ns = Z.shape[0]
     nst = beta_s.shape[0]
     m = DiC.shape[0]
@@ -666,18 +673,22 @@ def _step_matrix(Zref, Mnow, Mref, DiC, beta_s, delta_s, moved, Z, DiCs):
     for r in range(m):
         for j in range(ns):
             DiCs[r, j] = DiC[r, j]
-    if moved:
+    if moved and nst > 0:
+        dG = np.empty((nst, ns))  # (a loop: an array expression would compile a kernel of its own)
         for e in range(nst):
+            for j in range(ns):
+                dG[e, j] = Mnow[ns + e, j] - Mref[ns + e, j]
+        for e in range(nst):
+            je = min(4 * (e + 1), ns)
             for i in range(ns):
                 f = beta_s[e, i]
-                if f != 0.0:
-                    for j in range(ns):
-                        Z[i, j] -= f * (Mnow[ns + e, j] - Mref[ns + e, j])
+                for j in range(je):
+                    Z[i, j] -= f * dG[e, j]
             for r in range(m):
                 f = delta_s[e, r]
                 if f != 0.0:
-                    for j in range(ns):
-                        DiCs[r, j] += f * (Mnow[ns + e, j] - Mref[ns + e, j])
+                    for j in range(je):
+                        DiCs[r, j] += f * dG[e, j]
 
 
 def _march(ev, mass_fn, schur_fn, x, v, a, at, t, h, n_steps, out_every, am, af, beta, gamma, rtol, max_iter, contraction,
