@@ -112,27 +112,6 @@ def _matvec6_add(A, x, y):
         y[i] += acc
 
 
-@njit(cache=True, no_cpython_wrapper=True, no_cfunc_wrapper=True)
-def _a_times_into(A, Y, out):
-    """out = A Y for ``A`` with the sparsity of ``a(eps)`` (entries (0,1), (1,2), (1,3), (2,1),
-    (2,3), (3,1), (3,2)) and ``Y`` 4 x 3: 21 multiply-adds."""
-    a01 = A[0, 1]
-    a12 = A[1, 2]
-    a13 = A[1, 3]
-    a21 = A[2, 1]
-    a23 = A[2, 3]
-    a31 = A[3, 1]
-    a32 = A[3, 2]
-    for c in range(3):
-        y1 = Y[1, c]
-        y2 = Y[2, c]
-        y3 = Y[3, c]
-        out[0, c] = a01 * y1
-        out[1, c] = a12 * y2 + a13 * y3
-        out[2, c] = a21 * y1 + a23 * y3
-        out[3, c] = a31 * y1 + a32 * y2
-
-
 #: the unit strain directions d_j = d a / d eps_j: entries (row, column, sign), two per curvature
 _DR1 = (0, 2, 1, 1)
 _DC1 = (1, 3, 3, 2)
@@ -144,9 +123,9 @@ _DS2 = (0.0, -1.0, 1.0, -1.0)
 
 @njit(cache=True, no_cpython_wrapper=True, no_cfunc_wrapper=True)
 def _dir_rows_into(j, X, out):
-    """out = d_j X (4 x 3): signed rows of ``X``."""
+    """out = d_j X (4 x 4): signed rows of ``X``."""
     for r in range(4):
-        for c in range(3):
+        for c in range(4):
             out[r, c] = 0.0
     r1 = _DR1[j]
     c1 = _DC1[j]
@@ -154,7 +133,7 @@ def _dir_rows_into(j, X, out):
     r2 = _DR2[j]
     c2 = _DC2[j]
     s2 = _DS2[j]
-    for c in range(3):
+    for c in range(4):
         out[r1, c] += s1 * X[c1, c]
         out[r2, c] += s2 * X[c2, c]
 
@@ -215,15 +194,16 @@ def strain_mass_twists_into(eps, lengths, joints, h_root, mass_sec, Mff, H, xi, 
     A3 = np.empty((4, 4))
     dE = np.empty((4, 4))
     D = np.empty((4, 3))
-    AW = np.empty((4, 3))
-    A2W = np.empty((4, 3))
-    A3W = np.empty((4, 3))
-    Y0 = np.empty((4, 3))
-    B1 = np.empty((4, 3))
-    B2 = np.empty((4, 3))
-    T1 = np.empty((4, 3))
-    T2 = np.empty((4, 3))
-    T3 = np.empty((4, 3))
+    W = np.empty((4, 4))
+    AW = np.empty((4, 4))
+    A2W = np.empty((4, 4))
+    A3W = np.empty((4, 4))
+    Y0 = np.empty((4, 4))
+    B1 = np.empty((4, 4))
+    B2 = np.empty((4, 4))
+    T1 = np.empty((4, 4))
+    T2 = np.empty((4, 4))
+    T3 = np.empty((4, 4))
     cf = np.empty((2, 4))
     Ip = np.empty((ne, 7, 6, 6))  # weighted pair forms W_nm I_nm of each element
     Cmp = np.zeros((6, 6))  # composite of the elements outboard of the current one
@@ -257,20 +237,25 @@ def strain_mass_twists_into(eps, lengths, joints, h_root, mass_sec, Mff, H, xi, 
         # D_j(s) = dE_j(s) H0 with dE_j = s d + c2 (d a + a d) + c3 (d a^2 + a d a + a^2 d)
         # + dmu_j (c2' a^2 + c3' a^3) for the unit direction d of strain j: with W = H0,
         # D_j = s Y0 + c2 B1 + c3 B2 + dmu_j (c2' a^2 W + c3' a^3 W), Y0 = d W, B1 = d a W + a Y0,
-        # B2 = d a^2 W + a d a W + a a Y0; d X only selects (signed) rows of X
+        # B2 = d a^2 W + a d a W + a a Y0; d X only selects (signed) rows of X. The 4 x 3 node
+        # matrix sits in columns 1-3 of 4 x 4 ones with a zero first column (mm_a_into's layout)
         H0 = H[n0]
-        _a_times_into(A, H0, AW)
-        _a_times_into(A, AW, A2W)
-        _a_times_into(A, A2W, A3W)
+        for r in range(4):
+            W[r, 0] = 0.0
+            for c in range(3):
+                W[r, c + 1] = H0[r, c]
+        mm_a_into(A, W, AW)
+        mm_a_into(A, AW, A2W)
+        mm_a_into(A, A2W, A3W)
         for j in range(4):
-            _dir_rows_into(j, H0, Y0)
+            _dir_rows_into(j, W, Y0)
             _dir_rows_into(j, AW, B1)
             _dir_rows_into(j, A2W, B2)
-            _a_times_into(A, Y0, T1)  # a d W
-            _a_times_into(A, B1, T2)  # a d a W
-            _a_times_into(A, T1, T3)  # a a d W
+            mm_a_into(A, Y0, T1)  # a d W
+            mm_a_into(A, B1, T2)  # a d a W
+            mm_a_into(A, T1, T3)  # a a d W
             for r in range(4):
-                for c in range(3):
+                for c in range(1, 4):
                     B1[r, c] += T1[r, c]
                     B2[r, c] += T2[r, c] + T3[r, c]
             dmu = 2.0 * ee[j] if j > 0 else 0.0
@@ -282,7 +267,8 @@ def strain_mass_twists_into(eps, lengths, joints, h_root, mass_sec, Mff, H, xi, 
                 c3m = dmu * cf[k, 3]
                 for r in range(4):
                     for c in range(3):
-                        D[r, c] = s * Y0[r, c] + c2 * B1[r, c] + c3 * B2[r, c] + c2m * A2W[r, c] + c3m * A3W[r, c]
+                        D[r, c] = (s * Y0[r, c + 1] + c2 * B1[r, c + 1] + c3 * B2[r, c + 1] + c2m * A2W[r, c + 1]
+                                   + c3m * A3W[r, c + 1])
                 _twist_into(D, H[n0 + k + 1], xi[4 * e + j, k])
         w0 = lengths[e] / 12.0
         for p in range(7):
