@@ -311,3 +311,58 @@ def test_refresh_blend_is_validated():
     for bad in (0.0, -0.5, 1.5, float("nan")):
         with pytest.raises(ValueError, match="refresh_blend"):
             NewtonSettings(refresh_blend=bad)
+
+
+@pytest.mark.parametrize("circuit", ["resistor", "rl_shunt"])
+def test_step_matrix_is_the_schur_complement_of_the_moved_tangent(circuit):
+    """The fixed-step loop's step matrix (stored Schur complement plus the analytic change of the
+    strain-acceleration columns, genalpha._step_matrix) equals the Schur complement of the
+    tangent whose dr/dA is exact at the new configuration, and its D^-1 C that tangent's; with
+    R-L branches (their states sit between the ports and the inflow) and without."""
+    from piezowing.solvers.genalpha import _inflow_directions, _step_matrix
+    from piezowing.studies.seed_wing import _with
+    from piezowing.system import mass_columns, sizes, step_mass_into, tangent_fd
+
+    case = pw.load_case("seed_wing_lco_harvesting")
+    if circuit == "rl_shunt":
+        case = _with(case, **{"circuits.0.kind": "rl_shunt", "circuits.0.inductance_H": 50.0})
+    sa = build_model(case).arrays
+    ns, npo, nrl, n = sizes(sa)
+    assert nrl == (npo if circuit == "rl_shunt" else 0)
+    rng = np.random.default_rng(7)
+    x1 = np.zeros(n)
+    x1[:ns] = np.tile([0.002, 0.05, 0.05, 0.05], ns // 4) * rng.standard_normal(ns)
+    x2 = x1.copy()
+    x2[:ns] += np.tile([0.001, 0.03, 0.03, 0.03], ns // 4) * rng.standard_normal(ns)
+    v = 0.1 * rng.standard_normal(n)
+    # the stored tangent: any X and V part, and dr/dA at x1; the true one has dr/dA at x2
+    P = tangent_fd(x1, v, np.zeros(n), 0.0, 1.0, 1e-7, 5e-4, 0.0, np.ones(n), sa)
+    S1 = P + mass_columns(x1, v, 0.0, sa)
+    S2 = P + mass_columns(x2, v, 0.0, sa)
+
+    def blocks(S):
+        A, B, C, D = S[:ns, :ns], S[:ns, ns:], S[ns:, :ns], S[ns:, ns:]
+        Di = np.linalg.inv(D)
+        return A - B @ Di @ C, Di, B @ Di, Di @ C
+
+    Zref, Di, BDi, DiC = blocks(S1)
+    Z2, _, _, DiC2 = blocks(S2)
+    nst = sa.strip_b.shape[0]
+    Mref = np.zeros((ns + nst, ns))
+    Mnow = np.zeros((ns + nst, ns))
+    step_mass_into(x1[:ns].copy(), sa, Mref)
+    step_mass_into(x2[:ns].copy(), sa, Mnow)
+    beta_s = np.zeros((nst, ns))
+    delta_s = np.zeros((nst, n - ns))
+    env = np.zeros((n - ns, 2), dtype=np.int64)
+    _inflow_directions(BDi, Di, sa, ns, npo + nrl, beta_s, delta_s, env)
+    Z = np.empty((ns, ns))
+    DiCs = np.empty_like(DiC)
+    _step_matrix(Zref, Mnow, Mref, DiC, beta_s, delta_s, True, Z, DiCs)
+    # the same matrices by another order of sums: round-off of the Schur products (1.2e-12 /
+    # 1.6e-12 of the largest entry of Z, 4.5e-13 / 3.2e-13 of D^-1 C measured); the stored Z
+    # and D^-1 C without the move are 3.2e-2 / 3.1e-2 off, so the checks see the move
+    assert np.abs(Z - Z2).max() < 1e-10 * np.abs(Z2).max()
+    assert np.abs(DiCs - DiC2).max() < 1e-10 * np.abs(DiC2).max()
+    assert np.abs(Zref - Z2).max() > 1e-2 * np.abs(Z2).max()
+    assert np.abs(DiC - DiC2).max() > 1e-2 * np.abs(DiC2).max()
