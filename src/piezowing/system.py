@@ -109,6 +109,12 @@ def n_inflow(sa: SystemArrays) -> int:
     return sa.strip_b.shape[0] * sa.infl_b.shape[0]
 
 
+def step_mass_rows(sa: SystemArrays) -> int:
+    """Rows of the array :func:`step_mass_into` fills: the 4 ne strains, plus one gradient row per
+    strip when the model has inflow states (the strips' loads act only then)."""
+    return 4 * sa.lengths.shape[0] + (sa.strip_b.shape[0] if n_inflow(sa) > 0 else 0)
+
+
 @njit(cache=True)
 def signal(k, t, kind, par, tab_t, tab_v):
     """Value of time signal ``k`` at time ``t`` (index -1 means the constant 1)."""
@@ -393,8 +399,10 @@ def _apparent_mass_add(H, xi, sa, Mff, G, psi_col, psi_row):
     nst = sa.strip_b.shape[0]
     if nst == 0 or sa.infl_b.shape[0] == 0:
         return
-    if G.shape[0] != nst or nst > ne:
-        raise ValueError("step_mass_into: M needs 4 ne + n_strip rows for a model with inflow states")
+    if G.shape[0] != nst:
+        raise ValueError("step_mass_into: M needs step_mass_rows(sa) = 4 ne + n_strip rows with inflow states")
+    if nst > ne:
+        raise ValueError("step_mass_into: more strips than elements (strip e sits on element e)")
     rho = sa.aero_rho
     Cmp = np.zeros((6, 6))  # composite sum_e Lsum_e R_e of the strips outboard of the current element
     F = np.empty((6, 6))
@@ -409,6 +417,7 @@ def _apparent_mass_add(H, xi, sa, Mff, G, psi_col, psi_row):
     phi = psi_row  # row vectors: M[d, c] += phi[d] . X_c for c upstream of d
     cx = np.empty((4, 6))
     lx = np.empty((4, 2))
+    rx = np.zeros((4, 2))  # R xi_d(n) of the element's own strains
     for i in range(nst):
         for d in range(ns):
             G[i, d] = 0.0
@@ -490,6 +499,13 @@ def _apparent_mass_add(H, xi, sa, Mff, G, psi_col, psi_row):
                     l1 += L1[q, 1] * Xm[q] + L2[q, 1] * X[q]
                 lx[jd, 0] = l0
                 lx[jd, 1] = l1
+                r0 = 0.0
+                r1 = 0.0
+                for q in range(6):
+                    r0 += R[0, q] * Xm[q]
+                    r1 += R[1, q] * Xm[q]
+                rx[jd, 0] = r0
+                rx[jd, 1] = r1
                 for q in range(6):
                     phi[d, q] += R[0, q] * l0 + R[1, q] * l1
         # the element's own 4 x 4 block: outboard strips through the end twists, its strip directly
@@ -501,12 +517,7 @@ def _apparent_mass_add(H, xi, sa, Mff, G, psi_col, psi_row):
                 for q in range(6):
                     acc += xi[c, 1, q] * cx[jd, q]
                 if strip:
-                    r0 = 0.0
-                    r1 = 0.0
-                    for q in range(6):
-                        r0 += R[0, q] * xi[d, 0, q]
-                        r1 += R[1, q] * xi[d, 0, q]
-                    acc += lx[jc, 0] * r0 + lx[jc, 1] * r1
+                    acc += lx[jc, 0] * rx[jd, 0] + lx[jc, 1] * rx[jd, 1]
                 Mff[c, d] += acc
         if strip:
             for q in range(6):

@@ -90,7 +90,7 @@ def test_step_mass_is_the_exact_strain_acceleration_block_with_aerodynamics(whic
     d r / d A by unit differences of the residual (exact: the residual is linear in A), in flow
     at a large deformation: the seed wing, and a swept, kinked, twisted wing with the reference
     axis off mid-chord (the apparent mass's offset terms)."""
-    from piezowing.system import sizes, step_mass_into
+    from piezowing.system import sizes, step_mass_into, step_mass_rows
 
     case = pw.load_case("seed_wing_lco_harvesting") if which == "seed_wing" else _kinked_wing()
     sa = build_model(case).arrays
@@ -101,6 +101,7 @@ def test_step_mass_is_the_exact_strain_acceleration_block_with_aerodynamics(whic
     v = 0.1 * rng.standard_normal(n)  # rates: the residual's A-columns do not depend on them
     MA = _exact_acceleration_columns(sa, x, v)
     nst, N = sa.strip_b.shape[0], sa.infl_b.shape[0]
+    assert step_mass_rows(sa) == ns + nst
     M = np.full((ns + nst, ns), np.nan)
     step_mass_into(x[:ns].copy(), sa, M)
     scale = np.abs(MA[:ns, :ns]).max()
@@ -118,10 +119,11 @@ def test_step_mass_is_the_exact_strain_acceleration_block_with_aerodynamics(whic
 
 
 def test_step_mass_without_aerodynamics_is_the_structural_mass():
-    from piezowing.system import sizes, step_mass_into
+    from piezowing.system import sizes, step_mass_into, step_mass_rows
 
     sa = build_model(pw.load_case("seed_wing_tip_sine")).arrays
     ns = sizes(sa)[0]
+    assert step_mass_rows(sa) == ns  # no inflow states: no gradient rows
     eps = 0.02 * np.random.default_rng(4).standard_normal(ns)
     M = np.zeros((ns, ns))
     step_mass_into(eps, sa, M)
@@ -130,3 +132,12 @@ def test_step_mass_without_aerodynamics_is_the_structural_mass():
     # the same code and no aerodynamic terms: equal up to the last bits of differently compiled
     # copies (the two callers are optimized separately)
     assert np.abs(M - Ms).max() <= 1e-14 * np.abs(Ms).max()
+
+
+def test_step_mass_rejects_an_array_without_the_gradient_rows():
+    from piezowing.system import step_mass_into
+
+    sa = build_model(pw.load_case("seed_wing_lco_harvesting")).arrays
+    ns = 4 * sa.lengths.shape[0]
+    with pytest.raises(ValueError, match="step_mass_rows"):
+        step_mass_into(np.zeros(ns), sa, np.zeros((ns, ns)))

@@ -12,7 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..system import (PORT_PRESCRIBED, SystemArrays, mass_columns, n_inflow, powers, residual, signal, sizes,
-                      tangent_fd_into)
+                      step_mass_rows, tangent_fd_into)
 from .common import SolverError, block_scales, rate_atol, single_thread_blas
 from .genalpha import PREDICTORS, GeneralizedAlpha, NewtonSettings, StepControl, march, march_adaptive
 
@@ -126,7 +126,7 @@ def simulate(sa: SystemArrays, x0: np.ndarray, v0: np.ndarray, t_end_s: float,
         BDi = np.zeros((ns, n - ns))
         DiC = np.zeros((n - ns, ns))
         Zref = np.zeros((ns, ns))
-        Mref = np.zeros((ns + (sa.strip_b.shape[0] if n_inflow(sa) > 0 else 0), ns))  # see step_mass_into
+        Mref = np.zeros((step_mass_rows(sa), ns))  # the analytic columns at the stored tangent
         flags = np.zeros(1, dtype=np.int64)
         # the extrapolated predictor's previous accelerations; the error-feedback predictor's last
         # predictor error (none before the first step)

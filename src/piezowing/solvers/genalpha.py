@@ -756,7 +756,6 @@ def _march(ev, mass_fn, schur_fn, x, v, a, at, t, h, n_steps, out_every, am, af,
     e0 = np.empty(0)
     nst = Mref.shape[0] - ns  # strips whose inflow rows follow the configuration (see step_mass_into)
     i_strip = sa.port_Cp.shape[0] + sa.rl_R.shape[0]  # first inflow state within the first-order block
-    n_infl = sa.infl_b.shape[0]
     DiCs = np.empty_like(DiC)  # D^-1 C of the step's matrix (DiC: that of the stored tangent)
     beta_s = np.zeros((nst, ns))  # B D^-1 applied to strip e's inflow gradient direction b_e c
     delta_s = np.zeros((nst, n - ns))  # D^-1 applied to it
