@@ -158,6 +158,36 @@ def test_phi_continuous_across_switch():
     np.testing.assert_allclose(lo, hi, rtol=1e-12, atol=0)  # 1e-12: see derivative tolerance above
 
 
+def _full_series(x):
+    """The 16-term series of every phi output in plain Python (the kernel's full length)."""
+    from piezowing.beam import expmap
+
+    out = []
+    for c in (expmap._C2, expmap._C3, expmap._D2, expmap._D3, expmap._DD2, expmap._DD3):
+        acc = 0.0
+        for ck in c:
+            acc = acc * (-x) + ck
+        out.append(acc)
+    return np.array(out)
+
+
+def test_phi_truncated_series_equal_full_series():
+    # the kernel sums fewer terms at small x (4 below x ~ 1.1e-3, ...). The dropped terms are under
+    # 2^-60 of each series' leading coefficient, so the sums are the full 16-term sums to within
+    # 1 ulp (rtol 2.3e-16, one ulp of the sums' ~0.5-scale magnitudes; atol 0 (exact zeros at x = 0)),
+    # here over a dense sample and both sides of every switch between term counts
+    from piezowing.beam import expmap
+
+    xs = [0.0, *np.geomspace(1e-14, 3.999, 1500), *np.linspace(0.0, 3.999, 1500)]
+    for lim in expmap._TRUNC_X:
+        xs += [np.nextafter(lim, 0.0), lim, np.nextafter(lim, 5.0)]
+    for x in xs:
+        np.testing.assert_allclose(np.array(phi_functions(float(x))), _full_series(float(x)), rtol=2.3e-16, atol=0)
+    # the limits increase with the term count and stay inside the series branch
+    assert np.all(np.diff(expmap._TRUNC_X) > 0) and expmap._TRUNC_X[-1] < expmap._SERIES_X
+    assert 1e-3 < expmap._TRUNC_X[0] < 2e-3  # 4 terms cover a wing's elements (x ~ 1e-5 to 1e-3)
+
+
 # ------------------------------------------------------------------------------ E(s)
 @pytest.mark.parametrize("kappa_s", KAPPA_S)
 def test_expm_closed_form_vs_scipy(kappa_s):

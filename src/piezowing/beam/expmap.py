@@ -43,35 +43,70 @@ def _series_coefficients(n_terms):
     return tuple(tuple(reversed(c)) for c in (c2, c3, d2, d3, dd2, dd3))
 
 
-# highest power first, for Horner's scheme (tuples: compile-time constants of the kernel)
+# highest power first, for Horner's scheme
 _C2, _C3, _D2, _D3, _DD2, _DD3 = _series_coefficients(_NTERMS)
+
+
+def _coefficient_table(chains, n_terms):
+    """The six series as the columns of one (n_terms, 6) array, highest power first, the shorter
+    derivative series padded with leading zeros (a zero leading Horner coefficient is exact)."""
+    tab = np.zeros((n_terms, len(chains)))
+    for j, c in enumerate(chains):
+        tab[n_terms - len(c):, j] = c
+    return tab
+
+
+def _truncation_limits(chains, counts, rel=2.0**-60):
+    """For each term count ``K`` of ``counts``, the ``x`` below which the first neglected term
+    ``|c_K| x^K`` of every series is under ``rel`` (2^-60, 1/128 of an ulp) of its leading
+    coefficient: fewer terms then give the same double (the terms of these alternating series
+    decrease, and each sum is within a factor ~2 of its leading coefficient for ``x < 4``)."""
+    limits = []
+    for K in counts:
+        xs = []
+        for c in chains:
+            lo = c[::-1]  # lowest power first
+            if K < len(lo):
+                xs.append((rel * abs(lo[0]) / abs(lo[K])) ** (1.0 / K))
+        limits.append(min(xs) if xs else _SERIES_X)
+    return np.array(limits), np.array(counts, dtype=np.int64)
+
+
+#: the series' coefficients as a NumPy constant of the kernel (a loop over tuple constants is
+#: lowered with run-time tuple indexing: 0.18-0.20 us per call against 0.01-0.02 us with this
+#: table and the truncation below, docs/performance.md)
+_SERIES_TABLE = _coefficient_table((_C2, _C3, _D2, _D3, _DD2, _DD3), _NTERMS)
+#: shorter series for small arguments (x limits, term counts): 4 terms below x ~ 1.1e-3 (a wing's
+#: elements: x = mu s^2 ~ 1e-5 to 1e-3), 6 below ~0.058, 8 below ~0.48, 11 below ~3.1, else 16
+_TRUNC_X, _TRUNC_K = _truncation_limits((_C2, _C3, _D2, _D3, _DD2, _DD3), (4, 6, 8, 11))
 
 
 @njit(cache=True)
 def phi_functions(x):
     """Return (phi2, phi3, phi2', phi3', phi2'', phi3'') at ``x = mu s^2 >= 0``."""
     if x < _SERIES_X:
-        # Taylor series in y = -x by Horner's scheme (16 terms: the first neglected term is
+        # Taylor series in y = -x by Horner's scheme, the six series interleaved, with as many
+        # terms as double precision needs at this x (16 at most: the first neglected term is
         # below 1e-19 relative at x = 4, far less at the strains of a wing, x ~ 1e-3)
+        k = _NTERMS
+        for q in range(_TRUNC_X.shape[0]):
+            if x < _TRUNC_X[q]:
+                k = _TRUNC_K[q]
+                break
         y = -x
         p2 = 0.0
         p3 = 0.0
-        for c in _C2:
-            p2 = p2 * y + c
-        for c in _C3:
-            p3 = p3 * y + c
         d2 = 0.0
         d3 = 0.0
-        for c in _D2:
-            d2 = d2 * y + c
-        for c in _D3:
-            d3 = d3 * y + c
         dd2 = 0.0
         dd3 = 0.0
-        for c in _DD2:
-            dd2 = dd2 * y + c
-        for c in _DD3:
-            dd3 = dd3 * y + c
+        for i in range(_NTERMS - k, _NTERMS):
+            p2 = p2 * y + _SERIES_TABLE[i, 0]
+            p3 = p3 * y + _SERIES_TABLE[i, 1]
+            d2 = d2 * y + _SERIES_TABLE[i, 2]
+            d3 = d3 * y + _SERIES_TABLE[i, 3]
+            dd2 = dd2 * y + _SERIES_TABLE[i, 4]
+            dd3 = dd3 * y + _SERIES_TABLE[i, 5]
         return p2, p3, d2, d3, dd2, dd3
     t = math.sqrt(x)
     ct = math.cos(t)
