@@ -441,53 +441,66 @@ def element_eval(eps, v, acc, s, P, E, dEv, dEa, d2E):
                          + 2.0 * c3 * (P[11, i, j] + P[12, i, j] + P[13, i, j]))
 
 
-_ZR = (0, 2, 3, 1, 3, 1, 2)
-_ZC = (1, 3, 2, 3, 1, 2, 1)
-
-
-@njit(cache=True, no_cpython_wrapper=True, no_cfunc_wrapper=True)
-def _z_entry(Y, A, A2, M, s, c2, c3, r, c):
-    """Entry (r, c) of Z = s Y + c2 (Y a^T + a^T Y) + c3 (Y a2^T + a^T Y a^T + a2^T Y), M = a^T Y."""
-    ya = 0.0
-    ya2 = 0.0
-    a2y = 0.0
-    aya = 0.0
-    for k in range(4):
-        ya += Y[r, k] * A[c, k]
-        ya2 += Y[r, k] * A2[c, k]
-        a2y += A2[k, r] * Y[k, c]
-        aya += M[r, k] * A[c, k]
-    return s * Y[r, c] + c2 * (ya + M[r, c]) + c3 * (ya2 + aya + a2y)
-
-
 @njit(cache=True)
 def grad_inner_into(eps, s, Y, P, Q, g):
     """Gradient of <Y, E(s)> over the 4 strains into ``g`` (uses a, a^2, a^3 from ``P``).
 
-    ``<Y, dE/d eps_j> = <Z, d a / d eps_j> + (c2' <Y, a^2> + c3' <Y, a^3>) d mu / d eps_j``; only
-    the seven entries of ``Z`` that ``d a / d eps_j`` selects are formed. ``Q`` is a (6, 4, 4)
-    workspace (``Q[0]`` holds ``a^T Y``).
+    ``<Y, dE/d eps_j> = <Z, d a / d eps_j> + (c2' <Y, a^2> + c3' <Y, a^3>) d mu / d eps_j`` with
+    ``Z = s Y + c2 (Y a^T + a^T Y) + c3 (Y a2^T + a^T Y a^T + a2^T Y)``; only the seven entries
+    of ``Z`` that ``d a / d eps_j`` selects are formed, in straight-line code on the seven
+    nonzeros of ``a`` (entries (0,1), (1,2), (1,3), (2,1), (2,3), (3,1), (3,2)) and the zero first
+    column of ``a^2``. ``Q`` is unused (kept for the callers' workspace layout).
     """
     c2, c3, c2m, c3m, _, _ = _coeffs(eps, s)
     A = P[0]
     A2 = P[1]
-    M = Q[0]
-    for r in range(4):
-        for c in range(4):
-            M[r, c] = A[0, r] * Y[0, c] + A[1, r] * Y[1, c] + A[2, r] * Y[2, c] + A[3, r] * Y[3, c]
+    a01 = A[0, 1]
+    a12 = A[1, 2]
+    a13 = A[1, 3]
+    a21 = A[2, 1]
+    a23 = A[2, 3]
+    a31 = A[3, 1]
+    a32 = A[3, 2]
     ya2 = 0.0
     ya3 = 0.0
     for i in range(4):
-        for j in range(4):
+        for j in range(1, 4):
             ya2 += Y[i, j] * P[1, i, j]
             ya3 += Y[i, j] * P[2, i, j]
     scal = c2m * ya2 + c3m * ya3
-    # the seven entries (r, c) of Z that the strain directions select, through one call site with
-    # run-time indices (literal indices would compile one specialization of _z_entry each)
-    z = Q[1]  # workspace: entry q of the list at z[q // 4, q % 4] (a reshaped view costs ~1 us/residual)
-    for q in range(7):
-        z[q // 4, q % 4] = _z_entry(Y, A, A2, M, s, c2, c3, _ZR[q], _ZC[q])
-    g[0] = z[0, 0]
-    g[1] = z[0, 1] - z[0, 2] + scal * 2.0 * eps[1]
-    g[2] = -z[0, 3] + z[1, 0] + scal * 2.0 * eps[2]
-    g[3] = z[1, 1] - z[1, 2] + scal * 2.0 * eps[3]
+    # M = a^T Y: row 0 is zero; rows 1-3 at columns 1-3 are all the entries needed
+    m11 = a01 * Y[0, 1] + a21 * Y[2, 1] + a31 * Y[3, 1]
+    m12 = a01 * Y[0, 2] + a21 * Y[2, 2] + a31 * Y[3, 2]
+    m13 = a01 * Y[0, 3] + a21 * Y[2, 3] + a31 * Y[3, 3]
+    m21 = a12 * Y[1, 1] + a32 * Y[3, 1]
+    m22 = a12 * Y[1, 2] + a32 * Y[3, 2]
+    m23 = a12 * Y[1, 3] + a32 * Y[3, 3]
+    m31 = a13 * Y[1, 1] + a23 * Y[2, 1]
+    m32 = a13 * Y[1, 2] + a23 * Y[2, 2]
+    m33 = a13 * Y[1, 3] + a23 * Y[2, 3]
+    # Z(r, c) for the seven (r, c); (X a^T)(r, c) = sum_k X[r, k] a[c, k] over row c's nonzeros
+    # Z(0, 1): M row 0 and the first column of a^2 vanish
+    z01 = (s * Y[0, 1] + c2 * (Y[0, 2] * a12 + Y[0, 3] * a13)
+           + c3 * (Y[0, 1] * A2[1, 1] + Y[0, 2] * A2[1, 2] + Y[0, 3] * A2[1, 3]))
+    z23 = (s * Y[2, 3] + c2 * (Y[2, 1] * a31 + Y[2, 2] * a32 + m23)
+           + c3 * (Y[2, 1] * A2[3, 1] + Y[2, 2] * A2[3, 2] + Y[2, 3] * A2[3, 3] + m21 * a31 + m22 * a32
+                   + A2[0, 2] * Y[0, 3] + A2[1, 2] * Y[1, 3] + A2[2, 2] * Y[2, 3] + A2[3, 2] * Y[3, 3]))
+    z32 = (s * Y[3, 2] + c2 * (Y[3, 1] * a21 + Y[3, 3] * a23 + m32)
+           + c3 * (Y[3, 1] * A2[2, 1] + Y[3, 2] * A2[2, 2] + Y[3, 3] * A2[2, 3] + m31 * a21 + m33 * a23
+                   + A2[0, 3] * Y[0, 2] + A2[1, 3] * Y[1, 2] + A2[2, 3] * Y[2, 2] + A2[3, 3] * Y[3, 2]))
+    z13 = (s * Y[1, 3] + c2 * (Y[1, 1] * a31 + Y[1, 2] * a32 + m13)
+           + c3 * (Y[1, 1] * A2[3, 1] + Y[1, 2] * A2[3, 2] + Y[1, 3] * A2[3, 3] + m11 * a31 + m12 * a32
+                   + A2[0, 1] * Y[0, 3] + A2[1, 1] * Y[1, 3] + A2[2, 1] * Y[2, 3] + A2[3, 1] * Y[3, 3]))
+    z31 = (s * Y[3, 1] + c2 * (Y[3, 2] * a12 + Y[3, 3] * a13 + m31)
+           + c3 * (Y[3, 1] * A2[1, 1] + Y[3, 2] * A2[1, 2] + Y[3, 3] * A2[1, 3] + m32 * a12 + m33 * a13
+                   + A2[0, 3] * Y[0, 1] + A2[1, 3] * Y[1, 1] + A2[2, 3] * Y[2, 1] + A2[3, 3] * Y[3, 1]))
+    z12 = (s * Y[1, 2] + c2 * (Y[1, 1] * a21 + Y[1, 3] * a23 + m12)
+           + c3 * (Y[1, 1] * A2[2, 1] + Y[1, 2] * A2[2, 2] + Y[1, 3] * A2[2, 3] + m11 * a21 + m13 * a23
+                   + A2[0, 1] * Y[0, 2] + A2[1, 1] * Y[1, 2] + A2[2, 1] * Y[2, 2] + A2[3, 1] * Y[3, 2]))
+    z21 = (s * Y[2, 1] + c2 * (Y[2, 2] * a12 + Y[2, 3] * a13 + m21)
+           + c3 * (Y[2, 1] * A2[1, 1] + Y[2, 2] * A2[1, 2] + Y[2, 3] * A2[1, 3] + m22 * a12 + m23 * a13
+                   + A2[0, 2] * Y[0, 1] + A2[1, 2] * Y[1, 1] + A2[2, 2] * Y[2, 1] + A2[3, 2] * Y[3, 1]))
+    g[0] = z01
+    g[1] = z23 - z32 + scal * 2.0 * eps[1]
+    g[2] = -z13 + z31 + scal * 2.0 * eps[2]
+    g[3] = z12 - z21 + scal * 2.0 * eps[3]
