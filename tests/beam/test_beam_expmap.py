@@ -299,6 +299,34 @@ def test_grad_inner_reference(kappa_s):
 
 
 # ------------------------------------------------------------------------------ hot path
+@pytest.mark.parametrize("kappa_s", [0.0, 1e-3, 0.5, 2.0, 5.0])
+def test_element_nodes_equal_element_eval(kappa_s):
+    # the forward sweep's two-node pass: the same expressions as element_eval at s = l/2 and l,
+    # so the same doubles (exact equality), with dEa holding dE[acc] + d2E[v, v]
+    from numba import njit
+
+    from piezowing.beam.expmap import element_nodes_into
+
+    @njit
+    def nodes(eps, v, acc, length, P, E, dEv, dEa):
+        element_nodes_into(eps, v, acc, length, P, E, dEv, dEa)
+
+    rng = np.random.default_rng(int(1e3 * kappa_s) + 7)
+    P = np.empty((N_BASIS, 4, 4))
+    E1, dEv1, dEa1, d2E1 = (np.empty((4, 4)) for _ in range(4))
+    E2, dEv2, dEa2 = (np.empty((2, 4, 4)) for _ in range(3))
+    for eps, length in _sample(rng, kappa_s, n=4):
+        v = rng.normal(size=4) / length
+        acc = rng.normal(size=4) / length
+        element_basis(eps, v, acc, P)
+        nodes(eps, v, acc, length, P, E2, dEv2, dEa2)
+        for k in range(2):
+            element_eval(eps, v, acc, 0.5 * length * (k + 1), P, E1, dEv1, dEa1, d2E1)
+            assert np.array_equal(E2[k], E1)
+            assert np.array_equal(dEv2[k], dEv1)
+            assert np.array_equal(dEa2[k], dEa1 + d2E1)
+
+
 @pytest.mark.parametrize("kappa_s", [0.0, 1e-9, 1e-3, 0.5, 1.99, 2.0, 2.01, 5.0, 20.0])
 def test_hot_path_element_eval_equals_reference(kappa_s):
     rng = np.random.default_rng(int(1e6 * kappa_s) + 41)

@@ -441,6 +441,63 @@ def element_eval(eps, v, acc, s, P, E, dEv, dEa, d2E):
                          + 2.0 * c3 * (P[11, i, j] + P[12, i, j] + P[13, i, j]))
 
 
+@njit(cache=True, no_cpython_wrapper=True, no_cfunc_wrapper=True)
+def element_nodes_into(eps, v, acc, length, P, E, dEv, dEa):
+    """:func:`element_eval` at the element's two nodes, ``s = l/2`` (``k = 0``) and ``s = l``
+    (``k = 1``), in one pass over the basis ``P``: ``E[k]``, ``dEv[k] = dE[v]`` and
+    ``dEa[k] = dE[acc] + d2E[v, v]`` (the node's second-rate matrix), each (2, 4, 4). The same
+    expressions as :func:`element_eval`, so the same values; the entries of ``P`` are read once
+    for both nodes (the forward sweep's largest cost)."""
+    dmu = 2.0 * (eps[1] * v[1] + eps[2] * v[2] + eps[3] * v[3])
+    dmua = 2.0 * (eps[1] * acc[1] + eps[2] * acc[2] + eps[3] * acc[3])
+    d2mu = 2.0 * (v[1] * v[1] + v[2] * v[2] + v[3] * v[3])
+    s0 = 0.5 * length
+    s1 = 0.5 * length * 2.0
+    c2_0, c3_0, c2m_0, c3m_0, c2mm_0, c3mm_0 = _coeffs(eps, s0)
+    c2_1, c3_1, c2m_1, c3m_1, c2mm_1, c3mm_1 = _coeffs(eps, s1)
+    k2_0 = c2mm_0 * dmu * dmu + c2m_0 * d2mu
+    k3_0 = c3mm_0 * dmu * dmu + c3m_0 * d2mu
+    k2_1 = c2mm_1 * dmu * dmu + c2m_1 * d2mu
+    k3_1 = c3mm_1 * dmu * dmu + c3m_1 * d2mu
+    # column 0: E = I there, the derivatives vanish (every basis matrix has a zero first column)
+    for k in range(2):
+        for i in range(4):
+            E[k, i, 0] = 1.0 if i == 0 else 0.0
+            dEv[k, i, 0] = 0.0
+            dEa[k, i, 0] = 0.0
+    for i in range(4):
+        for j in range(1, 4):
+            a1 = P[0, i, j]
+            a2 = P[1, i, j]
+            a3 = P[2, i, j]
+            pv = P[3, i, j]
+            pa = P[4, i, j]
+            da2v = P[5, i, j] + P[6, i, j]
+            da3v = P[7, i, j] + P[8, i, j] + P[9, i, j]
+            da2a = P[14, i, j] + P[15, i, j]
+            da3a = P[16, i, j] + P[17, i, j] + P[18, i, j]
+            p10 = P[10, i, j]
+            p3v = P[11, i, j] + P[12, i, j] + P[13, i, j]
+            # node 0 (s = l/2)
+            e = s0 * a1 + c2_0 * a2 + c3_0 * a3
+            if i == j:
+                e += 1.0
+            E[0, i, j] = e
+            dEv[0, i, j] = s0 * pv + c2m_0 * dmu * a2 + c2_0 * da2v + c3m_0 * dmu * a3 + c3_0 * da3v
+            dEa[0, i, j] = ((s0 * pa + c2m_0 * dmua * a2 + c2_0 * da2a + c3m_0 * dmua * a3 + c3_0 * da3a)
+                            + (k2_0 * a2 + 2.0 * c2m_0 * dmu * da2v + 2.0 * c2_0 * p10
+                               + k3_0 * a3 + 2.0 * c3m_0 * dmu * da3v + 2.0 * c3_0 * p3v))
+            # node 1 (s = l)
+            e = s1 * a1 + c2_1 * a2 + c3_1 * a3
+            if i == j:
+                e += 1.0
+            E[1, i, j] = e
+            dEv[1, i, j] = s1 * pv + c2m_1 * dmu * a2 + c2_1 * da2v + c3m_1 * dmu * a3 + c3_1 * da3v
+            dEa[1, i, j] = ((s1 * pa + c2m_1 * dmua * a2 + c2_1 * da2a + c3m_1 * dmua * a3 + c3_1 * da3a)
+                            + (k2_1 * a2 + 2.0 * c2m_1 * dmu * da2v + 2.0 * c2_1 * p10
+                               + k3_1 * a3 + 2.0 * c3m_1 * dmu * da3v + 2.0 * c3_1 * p3v))
+
+
 @njit(cache=True)
 def grad_inner_into(eps, s, Y, P, Q, g):
     """Gradient of <Y, E(s)> over the 4 strains into ``g`` (uses a, a^2, a^3 from ``P``).

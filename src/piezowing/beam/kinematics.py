@@ -22,7 +22,7 @@ from numba import njit
 from .expmap import (
     N_BASIS,
     element_basis,
-    element_eval,
+    element_nodes_into,
     expm_strain_d,
     expm_strain_d2,
     grad_inner_into,
@@ -88,10 +88,8 @@ def forward_into(e0, eps, v, a, lengths, joints, h_root, H, Hd, Hdd, Es, Apow):
     """
     ne = lengths.shape[0]
     P = np.empty((N_BASIS, 4, 4))
-    E = np.empty((4, 4))
-    dEv = np.empty((4, 4))
-    dEa = np.empty((4, 4))
-    d2E = np.empty((4, 4))
+    dEv = np.empty((2, 4, 4))
+    dEa = np.empty((2, 4, 4))
     if e0 == 0:
         mm43_into(joints[0], h_root, H[0])
     for e in range(e0, ne):
@@ -114,17 +112,12 @@ def forward_into(e0, eps, v, a, lengths, joints, h_root, H, Hd, Hdd, Es, Apow):
             for i in range(4):
                 for j in range(4):
                     Apow[e, q, i, j] = P[q, i, j]
+        # both nodes' propagators straight into Es[e] (E at s = l/2 and s = l)
+        Ee = Es[e]
+        element_nodes_into(ee, ve, ae, lengths[e], P, Ee, dEv, dEa)
         for k in range(2):
-            s = 0.5 * lengths[e] * (k + 1)
-            element_eval(ee, ve, ae, s, P, E, dEv, dEa, d2E)
-            for i in range(4):
-                for j in range(4):
-                    Es[e, k, i, j] = E[i, j]
             n = n0 + k + 1
-            for i in range(4):
-                for j in range(4):
-                    dEa[i, j] += d2E[i, j]
-            node_rates_into(E, dEv, dEa, H0, Hd0, Hdd0, H[n], Hd[n], Hdd[n])
+            node_rates_into(Ee[k], dEv[k], dEa[k], H0, Hd0, Hdd0, H[n], Hd[n], Hdd[n])
 
 
 @njit(cache=True)
