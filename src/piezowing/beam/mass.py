@@ -280,23 +280,29 @@ def strain_mass_twists_into(eps, lengths, joints, h_root, mass_sec, Mff, H, xi, 
             else:
                 _pair_inertia_into(H[n0 + _PAIRS_N[p]], H[n0 + _PAIRS_M[p]], mass_sec[e], w0 * _PAIRS_W[p], Ip[e, p],
                                    MR, N)
-    # reverse: composites, Psi_d and the diagonal blocks
+    # reverse: composites, Psi_d and the diagonal blocks. Per strain d of element e (mid twist
+    # x1, end twist x2): alpha = (Cmp + I_22) x2 + I_21 x1, beta = I_11 x1 + I_12 x2 and
+    # Psi_d = alpha + beta + I_01 x1, in one pass over the six rows with five accumulators
+    K = np.empty((6, 6))
     for e in range(ne - 1, -1, -1):
+        for i in range(6):
+            for j in range(6):
+                K[i, j] = Cmp[i, j] + Ip[e, 6, i, j]
         for jd in range(4):
             d = 4 * e + jd
-            x1 = xi[d, 0]
-            x2 = xi[d, 1]
             for i in range(6):
-                alpha[i] = 0.0
-                beta[i] = 0.0
-            _matvec6_add(Cmp, x2, alpha)
-            _matvec6_add(Ip[e, 5], x1, alpha)  # (2, 1)
-            _matvec6_add(Ip[e, 6], x2, alpha)  # (2, 2)
-            _matvec6_add(Ip[e, 3], x1, beta)  # (1, 1)
-            _matvec6_add(Ip[e, 4], x2, beta)  # (1, 2)
-            for i in range(6):
-                psi[d, i] = alpha[i] + beta[i]
-            _matvec6_add(Ip[e, 1], x1, psi[d])  # (0, 1)
+                ai = 0.0
+                bi = 0.0
+                qi = 0.0
+                for j in range(6):
+                    x1j = xi[d, 0, j]
+                    x2j = xi[d, 1, j]
+                    ai += K[i, j] * x2j + Ip[e, 5, i, j] * x1j  # composite + (2, 2); (2, 1)
+                    bi += Ip[e, 3, i, j] * x1j + Ip[e, 4, i, j] * x2j  # (1, 1), (1, 2)
+                    qi += Ip[e, 1, i, j] * x1j  # (0, 1)
+                alpha[i] = ai
+                beta[i] = bi
+                psi[d, i] = ai + bi + qi
             for jc in range(4):
                 c = 4 * e + jc
                 acc = 0.0
