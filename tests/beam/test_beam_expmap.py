@@ -28,7 +28,7 @@ from piezowing.beam.expmap import (
     N_BASIS,
     amat,
     element_basis,
-    element_eval,
+    element_nodes_into,
     expm_strain,
     expm_strain_d,
     expm_strain_d2,
@@ -299,60 +299,33 @@ def test_grad_inner_reference(kappa_s):
 
 
 # ------------------------------------------------------------------------------ hot path
-@pytest.mark.parametrize("kappa_s", [0.0, 1e-3, 0.5, 2.0, 5.0])
-def test_element_nodes_equal_element_eval(kappa_s):
-    # the forward sweep's two-node pass: the same expressions as element_eval at s = l/2 and l,
-    # so the same doubles (exact equality), with dEa holding dE[acc] + d2E[v, v]
-    from numba import njit
-
-    from piezowing.beam.expmap import element_nodes_into
-
-    @njit
-    def nodes(eps, v, acc, length, P, E, dEv, dEa):
-        element_nodes_into(eps, v, acc, length, P, E, dEv, dEa)
-
-    rng = np.random.default_rng(int(1e3 * kappa_s) + 7)
-    P = np.empty((N_BASIS, 4, 4))
-    E1, dEv1, dEa1, d2E1 = (np.empty((4, 4)) for _ in range(4))
-    E2, dEv2, dEa2 = (np.empty((2, 4, 4)) for _ in range(3))
-    for eps, length in _sample(rng, kappa_s, n=4):
-        v = rng.normal(size=4) / length
-        acc = rng.normal(size=4) / length
-        element_basis(eps, v, acc, P)
-        nodes(eps, v, acc, length, P, E2, dEv2, dEa2)
-        for k in range(2):
-            element_eval(eps, v, acc, 0.5 * length * (k + 1), P, E1, dEv1, dEa1, d2E1)
-            assert np.array_equal(E2[k], E1)
-            assert np.array_equal(dEv2[k], dEv1)
-            assert np.array_equal(dEa2[k], dEa1 + d2E1)
-
-
 @pytest.mark.parametrize("kappa_s", [0.0, 1e-9, 1e-3, 0.5, 1.99, 2.0, 2.01, 5.0, 20.0])
-def test_hot_path_element_eval_equals_reference(kappa_s):
+def test_hot_path_element_nodes_equal_reference(kappa_s):
     rng = np.random.default_rng(int(1e6 * kappa_s) + 41)
     P = np.empty((N_BASIS, 4, 4))
+    P0 = np.empty((N_BASIS, 4, 4))
     Q = np.empty((6, 4, 4))
-    E = np.empty((4, 4))
-    dEv = np.empty((4, 4))
-    dEa = np.empty((4, 4))
-    d2E = np.empty((4, 4))
+    E, dEv, dEa, E0, dEv0, d2E = (np.empty((2, 4, 4)) for _ in range(6))
     g = np.empty(4)
     for eps, s in _sample(rng, kappa_s, n=6):
         v = rng.normal(size=4) / s
         acc = rng.normal(size=4) / s
         element_basis(eps, v, acc, P)
-        for frac in (0.5, 1.0):  # the two element nodes at l/2 and l
+        element_nodes_into(eps, v, acc, s, P, E, dEv, dEa)
+        # with acc = 0 the second-rate matrix is d2E[v, v] alone: the two parts checked apart
+        element_basis(eps, v, np.zeros(4), P0)
+        element_nodes_into(eps, v, np.zeros(4), s, P0, E0, dEv0, d2E)
+        for k, frac in enumerate((0.5, 1.0)):  # the two element nodes at l/2 and l
             ss = frac * s
-            element_eval(eps, v, acc, ss, P, E, dEv, dEa, d2E)
             Er, dEvr, dEar, d2r = expm_strain_d2(eps, ss, v, acc)
             _, _, _, d2vv = expm_strain_d2(eps, ss, v, v)
             sc = max(1.0, np.abs(d2vv).max(), np.abs(dEvr).max(), np.abs(dEar).max())
             # 1e-13 relative: identical algebra with the products of a and the directions
-            # precomputed, so only summation order differs
-            assert np.abs(E - Er).max() <= 1e-13 * sc
-            assert np.abs(dEv - dEvr).max() <= 1e-13 * sc
-            assert np.abs(dEa - dEar).max() <= 1e-13 * sc
-            assert np.abs(d2E - d2vv).max() <= 1e-13 * sc
+            # precomputed, so only summation order differs (and one subtraction for dE[acc])
+            assert np.abs(E[k] - Er).max() <= 1e-13 * sc
+            assert np.abs(dEv[k] - dEvr).max() <= 1e-13 * sc
+            assert np.abs((dEa[k] - d2E[k]) - dEar).max() <= 1e-13 * sc
+            assert np.abs(d2E[k] - d2vv).max() <= 1e-13 * sc
             Y = rng.normal(size=(4, 4))
             grad_inner_into(eps, ss, Y, P, Q, g)
             gr = expm_strain_grad_inner(eps, ss, Y)

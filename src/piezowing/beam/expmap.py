@@ -376,7 +376,7 @@ def _fill_lin(v, d, const):
 
 @njit(cache=True)
 def element_basis(eps, v, acc, P):
-    """Fill ``P`` (N_BASIS, 4, 4) with the s-independent products used by :func:`element_eval`.
+    """Fill ``P`` (N_BASIS, 4, 4) with the s-independent products used by :func:`element_nodes_into`.
 
     Every entry has a zero first column (so has ``a``), which :func:`mm_a_into` exploits.
 
@@ -407,60 +407,33 @@ def element_basis(eps, v, acc, P):
 
 
 @njit(cache=True)
-def element_eval(eps, v, acc, s, P, E, dEv, dEa, d2E):
-    """E(s), dE[v], dE[acc] and d2E[v, v] from the element basis ``P``."""
-    c2, c3, c2m, c3m, c2mm, c3mm = _coeffs(eps, s)
-    dmu = 2.0 * (eps[1] * v[1] + eps[2] * v[2] + eps[3] * v[3])
-    dmua = 2.0 * (eps[1] * acc[1] + eps[2] * acc[2] + eps[3] * acc[3])
-    d2mu = 2.0 * (v[1] * v[1] + v[2] * v[2] + v[3] * v[3])
-    k2 = c2mm * dmu * dmu + c2m * d2mu
-    k3 = c3mm * dmu * dmu + c3m * d2mu
-    # column 0: E = I there, the derivatives vanish (every basis matrix has a zero first column)
-    for i in range(4):
-        E[i, 0] = 1.0 if i == 0 else 0.0
-        dEv[i, 0] = 0.0
-        dEa[i, 0] = 0.0
-        d2E[i, 0] = 0.0
-    for i in range(4):
-        for j in range(1, 4):
-            a1 = P[0, i, j]
-            a2 = P[1, i, j]
-            a3 = P[2, i, j]
-            da2v = P[5, i, j] + P[6, i, j]
-            da3v = P[7, i, j] + P[8, i, j] + P[9, i, j]
-            da2a = P[14, i, j] + P[15, i, j]
-            da3a = P[16, i, j] + P[17, i, j] + P[18, i, j]
-            e = s * a1 + c2 * a2 + c3 * a3
-            if i == j:
-                e += 1.0
-            E[i, j] = e
-            dEv[i, j] = s * P[3, i, j] + c2m * dmu * a2 + c2 * da2v + c3m * dmu * a3 + c3 * da3v
-            dEa[i, j] = s * P[4, i, j] + c2m * dmua * a2 + c2 * da2a + c3m * dmua * a3 + c3 * da3a
-            d2E[i, j] = (k2 * a2 + 2.0 * c2m * dmu * da2v + 2.0 * c2 * P[10, i, j]
-                         + k3 * a3 + 2.0 * c3m * dmu * da3v
-                         + 2.0 * c3 * (P[11, i, j] + P[12, i, j] + P[13, i, j]))
-
-
-@njit(cache=True, no_cpython_wrapper=True, no_cfunc_wrapper=True)
 def element_nodes_into(eps, v, acc, length, P, E, dEv, dEa):
-    """:func:`element_eval` at the element's two nodes, ``s = l/2`` (``k = 0``) and ``s = l``
-    (``k = 1``), in one pass over the basis ``P``: ``E[k]``, ``dEv[k] = dE[v]`` and
-    ``dEa[k] = dE[acc] + d2E[v, v]`` (the node's second-rate matrix), each (2, 4, 4). The same
-    expressions as :func:`element_eval`, so the same values; the entries of ``P`` are read once
-    for both nodes (the forward sweep's largest cost)."""
+    """``E(s)``, ``dE[v]`` and ``dE[acc] + d2E[v, v]`` (the node's second-rate matrix) at the
+    element's two nodes, ``s = l/2`` (``k = 0``) and ``s = l`` (``k = 1``), into ``E[k]``,
+    ``dEv[k]`` and ``dEa[k]`` (each (2, 4, 4)), from the element basis ``P``
+    (:func:`element_basis`): the entries of ``P`` are read once for both nodes."""
     dmu = 2.0 * (eps[1] * v[1] + eps[2] * v[2] + eps[3] * v[3])
     dmua = 2.0 * (eps[1] * acc[1] + eps[2] * acc[2] + eps[3] * acc[3])
     d2mu = 2.0 * (v[1] * v[1] + v[2] * v[2] + v[3] * v[3])
-    s0 = 0.5 * length
-    s1 = 0.5 * length * 2.0
-    c2_0, c3_0, c2m_0, c3m_0, c2mm_0, c3mm_0 = _coeffs(eps, s0)
-    c2_1, c3_1, c2m_1, c3m_1, c2mm_1, c3mm_1 = _coeffs(eps, s1)
-    k2_0 = c2mm_0 * dmu * dmu + c2m_0 * d2mu
-    k3_0 = c3mm_0 * dmu * dmu + c3m_0 * d2mu
-    k2_1 = c2mm_1 * dmu * dmu + c2m_1 * d2mu
-    k3_1 = c3mm_1 * dmu * dmu + c3m_1 * d2mu
-    # column 0: E = I there, the derivatives vanish (every basis matrix has a zero first column)
+    # the nodes' scalar factors
+    cf = np.empty((2, 13))
     for k in range(2):
+        sk = 0.5 * length * (k + 1)
+        c2, c3, c2m, c3m, c2mm, c3mm = _coeffs(eps, sk)
+        cf[k, 0] = sk
+        cf[k, 1] = c2
+        cf[k, 2] = c3
+        cf[k, 3] = c2m * dmu
+        cf[k, 4] = c3m * dmu
+        cf[k, 5] = c2m * dmua
+        cf[k, 6] = c3m * dmua
+        cf[k, 7] = c2mm * dmu * dmu + c2m * d2mu
+        cf[k, 8] = c3mm * dmu * dmu + c3m * d2mu
+        cf[k, 9] = 2.0 * c2m * dmu
+        cf[k, 10] = 2.0 * c2
+        cf[k, 11] = 2.0 * c3m * dmu
+        cf[k, 12] = 2.0 * c3
+        # column 0: E = I there, the derivatives vanish (every basis matrix has a zero first column)
         for i in range(4):
             E[k, i, 0] = 1.0 if i == 0 else 0.0
             dEv[k, i, 0] = 0.0
@@ -478,24 +451,24 @@ def element_nodes_into(eps, v, acc, length, P, E, dEv, dEa):
             da3a = P[16, i, j] + P[17, i, j] + P[18, i, j]
             p10 = P[10, i, j]
             p3v = P[11, i, j] + P[12, i, j] + P[13, i, j]
-            # node 0 (s = l/2)
-            e = s0 * a1 + c2_0 * a2 + c3_0 * a3
-            if i == j:
-                e += 1.0
-            E[0, i, j] = e
-            dEv[0, i, j] = s0 * pv + c2m_0 * dmu * a2 + c2_0 * da2v + c3m_0 * dmu * a3 + c3_0 * da3v
-            dEa[0, i, j] = ((s0 * pa + c2m_0 * dmua * a2 + c2_0 * da2a + c3m_0 * dmua * a3 + c3_0 * da3a)
-                            + (k2_0 * a2 + 2.0 * c2m_0 * dmu * da2v + 2.0 * c2_0 * p10
-                               + k3_0 * a3 + 2.0 * c3m_0 * dmu * da3v + 2.0 * c3_0 * p3v))
-            # node 1 (s = l)
-            e = s1 * a1 + c2_1 * a2 + c3_1 * a3
-            if i == j:
-                e += 1.0
-            E[1, i, j] = e
-            dEv[1, i, j] = s1 * pv + c2m_1 * dmu * a2 + c2_1 * da2v + c3m_1 * dmu * a3 + c3_1 * da3v
-            dEa[1, i, j] = ((s1 * pa + c2m_1 * dmua * a2 + c2_1 * da2a + c3m_1 * dmua * a3 + c3_1 * da3a)
-                            + (k2_1 * a2 + 2.0 * c2m_1 * dmu * da2v + 2.0 * c2_1 * p10
-                               + k3_1 * a3 + 2.0 * c3m_1 * dmu * da3v + 2.0 * c3_1 * p3v))
+            for k in range(2):
+                sk = cf[k, 0]
+                c2 = cf[k, 1]
+                c3 = cf[k, 2]
+                e = sk * a1 + c2 * a2 + c3 * a3
+                if i == j:
+                    e += 1.0
+                E[k, i, j] = e
+                dEv[k, i, j] = sk * pv + cf[k, 3] * a2 + c2 * da2v + cf[k, 4] * a3 + c3 * da3v
+                dEa[k, i, j] = ((sk * pa + cf[k, 5] * a2 + c2 * da2a + cf[k, 6] * a3 + c3 * da3a)
+                                + (cf[k, 7] * a2 + cf[k, 9] * da2v + cf[k, 10] * p10
+                                   + cf[k, 8] * a3 + cf[k, 11] * da3v + cf[k, 12] * p3v))
+
+
+@njit(cache=True, no_cpython_wrapper=True, no_cfunc_wrapper=True)
+def _z_of(s, c2, c3, y, yat, m, ya2t, mat, a2ty):
+    """An entry of ``Z`` from its parts (see :func:`grad_inner_into`)."""
+    return s * y + c2 * (yat + m) + c3 * (ya2t + mat + a2ty)
 
 
 @njit(cache=True)
@@ -561,28 +534,23 @@ def grad_inner_into(eps, s, Y, P, Q, g):
     m31 = a13 * y11 + a23 * y21
     m32 = a13 * y12 + a23 * y22
     m33 = a13 * y13 + a23 * y23
-    # Z(r, c) for the seven (r, c); (X a^T)(r, c) = sum_k X[r, k] a[c, k] over row c's nonzeros,
-    # (Y a2^T)(r, c) = sum_k Y[r, k] a2[c, k], (a2^T Y)(r, c) = sum_k a2[k, r] Y[k, c]
+    # Z(r, c) = s Y + c2 (Y a^T + M) + c3 (Y a2^T + M a^T + a2^T Y) at the seven (r, c), with
+    # (X a^T)(r, c) = sum_k X[r, k] a[c, k] over row c's nonzeros, (Y a2^T)(r, c) =
+    # sum_k Y[r, k] a2[c, k] and (a2^T Y)(r, c) = sum_k a2[k, r] Y[k, c] (_z_of adds them up).
     # Z(0, 1): M row 0 and the first column of a^2 vanish
-    z01 = s * y01 + c2 * (y02 * a12 + y03 * a13) + c3 * (y01 * q11 + y02 * q12 + y03 * q13)
-    z23 = (s * y23 + c2 * (y21 * a31 + y22 * a32 + m23)
-           + c3 * (y21 * q31 + y22 * q32 + y23 * q33 + m21 * a31 + m22 * a32
-                   + q02 * y03 + q12 * y13 + q22 * y23 + q32 * y33))
-    z32 = (s * y32 + c2 * (y31 * a21 + y33 * a23 + m32)
-           + c3 * (y31 * q21 + y32 * q22 + y33 * q23 + m31 * a21 + m33 * a23
-                   + q03 * y02 + q13 * y12 + q23 * y22 + q33 * y32))
-    z13 = (s * y13 + c2 * (y11 * a31 + y12 * a32 + m13)
-           + c3 * (y11 * q31 + y12 * q32 + y13 * q33 + m11 * a31 + m12 * a32
-                   + q01 * y03 + q11 * y13 + q21 * y23 + q31 * y33))
-    z31 = (s * y31 + c2 * (y32 * a12 + y33 * a13 + m31)
-           + c3 * (y31 * q11 + y32 * q12 + y33 * q13 + m32 * a12 + m33 * a13
-                   + q03 * y01 + q13 * y11 + q23 * y21 + q33 * y31))
-    z12 = (s * y12 + c2 * (y11 * a21 + y13 * a23 + m12)
-           + c3 * (y11 * q21 + y12 * q22 + y13 * q23 + m11 * a21 + m13 * a23
-                   + q01 * y02 + q11 * y12 + q21 * y22 + q31 * y32))
-    z21 = (s * y21 + c2 * (y22 * a12 + y23 * a13 + m21)
-           + c3 * (y21 * q11 + y22 * q12 + y23 * q13 + m22 * a12 + m23 * a13
-                   + q02 * y01 + q12 * y11 + q22 * y21 + q32 * y31))
+    z01 = _z_of(s, c2, c3, y01, y02 * a12 + y03 * a13, 0.0, y01 * q11 + y02 * q12 + y03 * q13, 0.0, 0.0)
+    z23 = _z_of(s, c2, c3, y23, y21 * a31 + y22 * a32, m23, y21 * q31 + y22 * q32 + y23 * q33,
+                m21 * a31 + m22 * a32, q02 * y03 + q12 * y13 + q22 * y23 + q32 * y33)
+    z32 = _z_of(s, c2, c3, y32, y31 * a21 + y33 * a23, m32, y31 * q21 + y32 * q22 + y33 * q23,
+                m31 * a21 + m33 * a23, q03 * y02 + q13 * y12 + q23 * y22 + q33 * y32)
+    z13 = _z_of(s, c2, c3, y13, y11 * a31 + y12 * a32, m13, y11 * q31 + y12 * q32 + y13 * q33,
+                m11 * a31 + m12 * a32, q01 * y03 + q11 * y13 + q21 * y23 + q31 * y33)
+    z31 = _z_of(s, c2, c3, y31, y32 * a12 + y33 * a13, m31, y31 * q11 + y32 * q12 + y33 * q13,
+                m32 * a12 + m33 * a13, q03 * y01 + q13 * y11 + q23 * y21 + q33 * y31)
+    z12 = _z_of(s, c2, c3, y12, y11 * a21 + y13 * a23, m12, y11 * q21 + y12 * q22 + y13 * q23,
+                m11 * a21 + m13 * a23, q01 * y02 + q11 * y12 + q21 * y22 + q31 * y32)
+    z21 = _z_of(s, c2, c3, y21, y22 * a12 + y23 * a13, m21, y21 * q11 + y22 * q12 + y23 * q13,
+                m22 * a12 + m23 * a13, q02 * y01 + q12 * y11 + q22 * y21 + q32 * y31)
     g[0] = z01
     g[1] = z23 - z32 + scal * 2.0 * eps[1]
     g[2] = -z13 + z31 + scal * 2.0 * eps[2]
