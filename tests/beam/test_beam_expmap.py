@@ -304,17 +304,17 @@ def test_hot_path_element_nodes_equal_reference(kappa_s):
     rng = np.random.default_rng(int(1e6 * kappa_s) + 41)
     P = np.empty((N_BASIS, 4, 4))
     P0 = np.empty((N_BASIS, 4, 4))
-    Q = np.empty((6, 4, 4))
+    cf = np.empty((2, 13))
     E, dEv, dEa, E0, dEv0, d2E = (np.empty((2, 4, 4)) for _ in range(6))
     g = np.empty(4)
     for eps, s in _sample(rng, kappa_s, n=6):
         v = rng.normal(size=4) / s
         acc = rng.normal(size=4) / s
         element_basis(eps, v, acc, P)
-        element_nodes_into(eps, v, acc, s, P, E, dEv, dEa)
+        element_nodes_into(eps, v, acc, s, P, E, dEv, dEa, cf)
         # with acc = 0 the second-rate matrix is d2E[v, v] alone: the two parts checked apart
         element_basis(eps, v, np.zeros(4), P0)
-        element_nodes_into(eps, v, np.zeros(4), s, P0, E0, dEv0, d2E)
+        element_nodes_into(eps, v, np.zeros(4), s, P0, E0, dEv0, d2E, cf)
         for k, frac in enumerate((0.5, 1.0)):  # the two element nodes at l/2 and l
             ss = frac * s
             Er, dEvr, dEar, d2r = expm_strain_d2(eps, ss, v, acc)
@@ -327,7 +327,7 @@ def test_hot_path_element_nodes_equal_reference(kappa_s):
             assert np.abs((dEa[k] - d2E[k]) - dEar).max() <= 1e-13 * sc
             assert np.abs(d2E[k] - d2vv).max() <= 1e-13 * sc
             Y = rng.normal(size=(4, 4))
-            grad_inner_into(eps, ss, Y, P, Q, g)
+            grad_inner_into(eps, ss, Y, P, g)
             gr = expm_strain_grad_inner(eps, ss, Y)
             assert np.abs(g - gr).max() <= 1e-13 * np.abs(Y).sum() * sc  # same reason
 

@@ -358,7 +358,7 @@ def test_step_matrix_is_the_schur_complement_of_the_moved_tangent(circuit):
     _inflow_directions(BDi, Di, sa, ns, npo + nrl, beta_s, delta_s, env)
     Z = np.empty((ns, ns))
     DiCs = np.empty_like(DiC)
-    _step_matrix(Zref, Mnow, Mref, DiC, beta_s, delta_s, True, Z, DiCs)
+    _step_matrix(Zref, Mnow, Mref, DiC, beta_s, delta_s, True, Z, DiCs, np.empty((nst, ns)))
     # the same matrices by another order of sums: round-off of the Schur products (1.2e-12 /
     # 1.6e-12 of the largest entry of Z, 4.5e-13 / 3.2e-13 of D^-1 C measured); the stored Z
     # and D^-1 C without the move are 3.2e-2 / 3.1e-2 off, so the checks see the move

@@ -407,16 +407,16 @@ def element_basis(eps, v, acc, P):
 
 
 @njit(cache=True)
-def element_nodes_into(eps, v, acc, length, P, E, dEv, dEa):
+def element_nodes_into(eps, v, acc, length, P, E, dEv, dEa, cf):
     """``E(s)``, ``dE[v]`` and ``dE[acc] + d2E[v, v]`` (the node's second-rate matrix) at the
     element's two nodes, ``s = l/2`` (``k = 0``) and ``s = l`` (``k = 1``), into ``E[k]``,
     ``dEv[k]`` and ``dEa[k]`` (each (2, 4, 4)), from the element basis ``P``
-    (:func:`element_basis`): the entries of ``P`` are read once for both nodes."""
+    (:func:`element_basis`): the entries of ``P`` are read once for both nodes. ``cf`` (2, 13):
+    the caller's scratch for the nodes' scalar factors (allocated once per sweep)."""
     dmu = 2.0 * (eps[1] * v[1] + eps[2] * v[2] + eps[3] * v[3])
     dmua = 2.0 * (eps[1] * acc[1] + eps[2] * acc[2] + eps[3] * acc[3])
     d2mu = 2.0 * (v[1] * v[1] + v[2] * v[2] + v[3] * v[3])
     # the nodes' scalar factors
-    cf = np.empty((2, 13))
     for k in range(2):
         sk = 0.5 * length * (k + 1)
         c2, c3, c2m, c3m, c2mm, c3mm = _coeffs(eps, sk)
@@ -472,14 +472,14 @@ def _z_of(s, c2, c3, y, yat, m, ya2t, mat, a2ty):
 
 
 @njit(cache=True)
-def grad_inner_into(eps, s, Y, P, Q, g):
+def grad_inner_into(eps, s, Y, P, g):
     """Gradient of <Y, E(s)> over the 4 strains into ``g`` (uses a, a^2, a^3 from ``P``).
 
     ``<Y, dE/d eps_j> = <Z, d a / d eps_j> + (c2' <Y, a^2> + c3' <Y, a^3>) d mu / d eps_j`` with
     ``Z = s Y + c2 (Y a^T + a^T Y) + c3 (Y a2^T + a^T Y a^T + a2^T Y)``; only the seven entries
     of ``Z`` that ``d a / d eps_j`` selects are formed, in straight-line code on the seven
     nonzeros of ``a`` (entries (0,1), (1,2), (1,3), (2,1), (2,3), (3,1), (3,2)) and the zero first
-    column of ``a^2``. ``Q`` is unused (kept for the callers' workspace layout).
+    column of ``a^2``.
     """
     c2, c3, c2m, c3m, _, _ = _coeffs(eps, s)
     # every entry read once into a scalar (each array access is lowered on its own: reading the

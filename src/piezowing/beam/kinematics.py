@@ -90,6 +90,7 @@ def forward_into(e0, eps, v, a, lengths, joints, h_root, H, Hd, Hdd, Es, Apow):
     P = np.empty((N_BASIS, 4, 4))
     dEv = np.empty((2, 4, 4))
     dEa = np.empty((2, 4, 4))
+    cf = np.empty((2, 13))
     if e0 == 0:
         mm43_into(joints[0], h_root, H[0])
     for e in range(e0, ne):
@@ -114,7 +115,7 @@ def forward_into(e0, eps, v, a, lengths, joints, h_root, H, Hd, Hdd, Es, Apow):
                     Apow[e, q, i, j] = P[q, i, j]
         # both nodes' propagators straight into Es[e] (E at s = l/2 and s = l)
         Ee = Es[e]
-        element_nodes_into(ee, ve, ae, lengths[e], P, Ee, dEv, dEa)
+        element_nodes_into(ee, ve, ae, lengths[e], P, Ee, dEv, dEa, cf)
         for k in range(2):
             n = n0 + k + 1
             node_rates_into(Ee[k], dEv[k], dEa[k], H0, Hd0, Hdd0, H[n], Hd[n], Hdd[n])
@@ -133,7 +134,6 @@ def adjoint(eps, F, H, Es, Apow, lengths, joints):
     lam = np.zeros((4, 3))
     F2 = np.empty((4, 3))
     Y = np.empty((4, 4))
-    Q = np.empty((6, 4, 4))
     gk = np.empty(4)
     gam = np.empty((4, 3))
     for e in range(ne - 1, -1, -1):
@@ -148,7 +148,7 @@ def adjoint(eps, F, H, Es, Apow, lengths, joints):
             for i in range(4):
                 for j in range(4):
                     Y[i, j] = Fk[i, 0] * H0[j, 0] + Fk[i, 1] * H0[j, 1] + Fk[i, 2] * H0[j, 2]
-            grad_inner_into(ee, 0.5 * lengths[e] * (kk + 1), Y, Apow[e], Q, gk)
+            grad_inner_into(ee, 0.5 * lengths[e] * (kk + 1), Y, Apow[e], gk)
             for j in range(4):
                 g[4 * e + j] += gk[j]
         E1 = Es[e, 0]

@@ -102,16 +102,6 @@ def _pair_inertia_into(Hn, Hm, M, w, out, MR, N):
     out[5, 1] = r0
 
 
-@njit(cache=True, no_cpython_wrapper=True, no_cfunc_wrapper=True)
-def _matvec6_add(A, x, y):
-    """y += A x for 6 x 6 ``A``."""
-    for i in range(6):
-        acc = 0.0
-        for j in range(6):
-            acc += A[i, j] * x[j]
-        y[i] += acc
-
-
 #: the unit strain directions d_j = d a / d eps_j: entries (row, column, sign), two per curvature
 _DR1 = (0, 2, 1, 1)
 _DC1 = (1, 3, 3, 2)
@@ -188,7 +178,6 @@ def strain_mass_twists_into(eps, lengths, joints, h_root, mass_sec, Mff, H, xi, 
     rigidly, ``delta p = u + theta x p``, ``delta w_i = theta x w_i``; nodes outboard of the
     element's end share the end twist."""
     ne = lengths.shape[0]
-    ns = 4 * ne
     A = np.empty((4, 4))
     A2 = np.empty((4, 4))
     A3 = np.empty((4, 4))

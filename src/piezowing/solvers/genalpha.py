@@ -407,10 +407,10 @@ def gemm_into(A, B, C, alpha, beta):
 def lu_factor_into(A, piv):
     """In-place LU factorization with partial pivoting (``A = P L U``); False if singular.
 
-    The pivot row is copied into a scratch row before the update of the rows below it: the
-    update loop then reads an array it does not write, which LLVM vectorizes (12.6 -> 6.6 us at
-    n = 40, best of 15 alternating, the same factors bit for bit; four rows per pass over a
-    pivot row read from ``A`` itself took 7 instead of 10 us in an earlier measurement).
+    The pivot row is copied into a scratch row before the update of the rows below it, so the
+    update loop reads an array it does not write: 12.3 -> 6.0 us at n = 40 (the package's
+    NUMBA_OPT=1, best of 9; the same factors bit for bit) against four rows per pass over a
+    pivot row read from ``A`` itself.
     """
     n = A.shape[0]
     rc = np.empty(n)
@@ -647,13 +647,14 @@ def _inflow_directions(BDi, Di, sa, ns, i_strip, beta_s, delta_s, env_DiC):
 
 
 @njit(cache=True, inline="always")  # glue: inlined into march
-def _step_matrix(Zref, Mnow, Mref, DiC, beta_s, delta_s, moved, Z, DiCs):
+def _step_matrix(Zref, Mnow, Mref, DiC, beta_s, delta_s, moved, Z, DiCs, dG):
     """The step's Schur complement ``Z`` and ``D^-1 C`` (``DiCs``) with the strain-acceleration
     columns moved from the stored tangent's (``Mref``) to this configuration's (``Mnow``, both
     from :func:`~piezowing.system.step_mass_into`): ``Z = Zref + dM - sum_e beta_e dG_e``,
     ``DiCs = DiC + sum_e delta_e dG_e`` (``dM``, ``dG``: the strain block's and the inflow
     rows' changes; the first-order block ``D`` and ``B`` stay those of the stored tangent).
-    Strip ``e``'s gradient reaches the strains of elements ``0..e`` only (``4 (e + 1)``)."""
+    Strip ``e``'s gradient reaches the strains of elements ``0..e`` only (``4 (e + 1)``). ``dG``
+    (n_strip x ns): the caller's scratch."""
     ns = Z.shape[0]
     nst = beta_s.shape[0]
     m = DiC.shape[0]
@@ -664,7 +665,6 @@ def _step_matrix(Zref, Mnow, Mref, DiC, beta_s, delta_s, moved, Z, DiCs):
         for j in range(ns):
             DiCs[r, j] = DiC[r, j]
     if moved and nst > 0:
-        dG = np.empty((nst, ns))  # (a loop: an array expression would compile a kernel of its own)
         for e in range(nst):
             for j in range(ns):
                 dG[e, j] = Mnow[ns + e, j] - Mref[ns + e, j]
@@ -749,6 +749,7 @@ def _march(ev, mass_fn, schur_fn, x, v, a, at, t, h, n_steps, out_every, am, af,
     DiCs = np.empty_like(DiC)  # D^-1 C of the step's matrix (DiC: that of the stored tangent)
     beta_s = np.zeros((nst, ns))  # B D^-1 applied to strip e's inflow gradient direction b_e c
     delta_s = np.zeros((nst, n - ns))  # D^-1 applied to it
+    dG = np.empty((nst, ns))  # scratch of _step_matrix: the inflow rows' change of gradient
     if flags[0] == 0:
         # n >= 0: a run-time True (a literal argument would compile another specialization)
         if not schur_fn(S, ns, Di, BDi, DiC, Zref, n >= 0):
@@ -830,7 +831,7 @@ def _march(ev, mass_fn, schur_fn, x, v, a, at, t, h, n_steps, out_every, am, af,
                     mass_fn(x1[:ns], sa, Mnow)
             if need_refresh_now or mass_due:
                 # the step's matrix, factored for this step and the next ones
-                _step_matrix(Zref, Mnow, Mref, DiC, beta_s, delta_s, moved, LU, DiCs)
+                _step_matrix(Zref, Mnow, Mref, DiC, beta_s, delta_s, moved, LU, DiCs, dG)
                 mass_due = False
                 if not lu_factor_into(LU, piv):
                     if need_refresh_now:
