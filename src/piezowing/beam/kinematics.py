@@ -276,28 +276,33 @@ def element_weights(length):
 
 @njit(cache=True, no_cpython_wrapper=True, no_cfunc_wrapper=True)
 def inertial_forces(Hdd, lengths, mass_sec):
-    """Nodal generalized inertial forces ``M hddot`` as (3 ne, 4, 3)."""
+    """Nodal generalized inertial forces ``M hddot`` as (3 ne, 4, 3).
+
+    Element ``e``'s three nodes have the consistent weights ``W = l/12 [[2, 1, 0], [1, 4, 1],
+    [0, 1, 2]]``; each entry is written once from the three nodes' products with the sectional
+    mass (the same roundings as accumulating them node by node)."""
     ne = lengths.shape[0]
-    F = np.zeros((3 * ne, 4, 3))
+    F = np.empty((3 * ne, 4, 3))
     for e in range(ne):
         c = lengths[e] / 12.0
+        c2 = 2 * c
+        c4 = 4 * c
         Ms = mass_sec[e]
-        for m in range(3):
-            Hm = Hdd[3 * e + m]
-            for i in range(4):
-                for j in range(3):
-                    x = Ms[i, 0] * Hm[0, j] + Ms[i, 1] * Hm[1, j] + Ms[i, 2] * Hm[2, j] + Ms[i, 3] * Hm[3, j]
-                    # W = c [[2,1,0],[1,4,1],[0,1,2]]
-                    if m == 0:
-                        F[3 * e, i, j] += 2 * c * x
-                        F[3 * e + 1, i, j] += c * x
-                    elif m == 1:
-                        F[3 * e, i, j] += c * x
-                        F[3 * e + 1, i, j] += 4 * c * x
-                        F[3 * e + 2, i, j] += c * x
-                    else:
-                        F[3 * e + 1, i, j] += c * x
-                        F[3 * e + 2, i, j] += 2 * c * x
+        H0 = Hdd[3 * e]
+        H1 = Hdd[3 * e + 1]
+        H2 = Hdd[3 * e + 2]
+        for i in range(4):
+            m0 = Ms[i, 0]
+            m1 = Ms[i, 1]
+            m2 = Ms[i, 2]
+            m3 = Ms[i, 3]
+            for j in range(3):
+                x0 = m0 * H0[0, j] + m1 * H0[1, j] + m2 * H0[2, j] + m3 * H0[3, j]
+                x1 = m0 * H1[0, j] + m1 * H1[1, j] + m2 * H1[2, j] + m3 * H1[3, j]
+                x2 = m0 * H2[0, j] + m1 * H2[1, j] + m2 * H2[2, j] + m3 * H2[3, j]
+                F[3 * e, i, j] = c2 * x0 + c * x1
+                F[3 * e + 1, i, j] = c * x0 + c4 * x1 + c * x2
+                F[3 * e + 2, i, j] = c * x1 + c2 * x2
     return F
 
 
