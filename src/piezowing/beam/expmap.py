@@ -361,6 +361,17 @@ def mm43_into(A, B, out):
 
 
 @njit(cache=True, no_cpython_wrapper=True, no_cfunc_wrapper=True)
+def is_identity4(G):
+    """True if the 4 x 4 ``G`` is exactly the identity (a straight joint): the sweeps then copy
+    instead of multiplying (the same values, up to the sign of zeros)."""
+    for i in range(4):
+        for j in range(4):
+            if G[i, j] != (1.0 if i == j else 0.0):
+                return False
+    return True
+
+
+@njit(cache=True, no_cpython_wrapper=True, no_cfunc_wrapper=True)
 def _fill_lin(v, d, const):
     for i in range(4):
         for j in range(4):

@@ -26,6 +26,7 @@ from .expmap import (
     expm_strain_d,
     expm_strain_d2,
     grad_inner_into,
+    is_identity4,
     mm,
     mm43_into,
     node_rates_into,
@@ -100,9 +101,16 @@ def forward_into(e0, eps, v, a, lengths, joints, h_root, H, Hd, Hdd, Es, Apow):
         n0 = 3 * e
         if e > 0:
             G = joints[e]
-            mm43_into(G, H[n0 - 1], H[n0])
-            mm43_into(G, Hd[n0 - 1], Hd[n0])
-            mm43_into(G, Hdd[n0 - 1], Hdd[n0])
+            if is_identity4(G):
+                for i in range(4):
+                    for j in range(3):
+                        H[n0, i, j] = H[n0 - 1, i, j]
+                        Hd[n0, i, j] = Hd[n0 - 1, i, j]
+                        Hdd[n0, i, j] = Hdd[n0 - 1, i, j]
+            else:
+                mm43_into(G, H[n0 - 1], H[n0])
+                mm43_into(G, Hd[n0 - 1], Hd[n0])
+                mm43_into(G, Hdd[n0 - 1], Hdd[n0])
         H0 = H[n0]
         Hd0 = Hd[n0]
         Hdd0 = Hdd[n0]
@@ -160,12 +168,17 @@ def adjoint(eps, F, H, Es, Apow, lengths, joints):
                     acc += E1[k, i] * F1[k, j] + E2[k, i] * F2[k, j]
                 gam[i, j] = acc
         G = joints[e]
-        for i in range(4):
-            for j in range(3):
-                acc = 0.0
-                for k in range(4):
-                    acc += G[k, i] * gam[k, j]
-                lam[i, j] = acc
+        if is_identity4(G):
+            for i in range(4):
+                for j in range(3):
+                    lam[i, j] = gam[i, j]
+        else:
+            for i in range(4):
+                for j in range(3):
+                    acc = 0.0
+                    for k in range(4):
+                        acc += G[k, i] * gam[k, j]
+                    lam[i, j] = acc
     return g
 
 

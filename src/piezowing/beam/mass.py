@@ -29,7 +29,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from .expmap import _coeffs, _fill_lin, mm43_into, mm_a_into
+from .expmap import _coeffs, _fill_lin, is_identity4, mm43_into, mm_a_into
 
 
 @njit(cache=True, no_cpython_wrapper=True, no_cfunc_wrapper=True)
@@ -205,6 +205,10 @@ def strain_mass_twists_into(eps, lengths, joints, h_root, mass_sec, Mff, H, xi, 
         n0 = 3 * e
         if e == 0:
             mm43_into(joints[0], h_root, H[0])
+        elif is_identity4(joints[e]):
+            for i in range(4):
+                for j in range(3):
+                    H[n0, i, j] = H[n0 - 1, i, j]
         else:
             mm43_into(joints[e], H[n0 - 1], H[n0])
         ee = eps[4 * e : 4 * e + 4]
