@@ -647,31 +647,43 @@ def _powers_into(x, v, a, Hd, Fe, sa, pw):
     # T = 1/2 hdot^T M hdot and the mass-proportional damping power alpha hdot^T M hdot, from
     # one product M hdot
     Fm = inertial_forces(Hd, sa.lengths, sa.mass_sec)
+    # sums node by node and element by element (short dependency chains: these loops are
+    # latency-bound)
     T = 0.0
     p_mass_damp = 0.0
+    p_ext = 0.0
     for e in range(ne):
         te = 0.0
         for k in range(3):
+            m = 3 * e + k
+            tm = 0.0
+            pm = 0.0
             for i in range(4):
                 for j in range(3):
-                    te += Fm[3 * e + k, i, j] * Hd[3 * e + k, i, j]
+                    hv = Hd[m, i, j]
+                    tm += Fm[m, i, j] * hv
+                    pm += Fe[m, i, j] * hv
+            te += tm
+            p_ext += pm
         T += 0.5 * te
         p_mass_damp += sa.mass_damping[e] * te
-    p_ext = 0.0
-    for m in range(3 * ne):
-        for i in range(4):
-            for j in range(3):
-                p_ext += Fe[m, i, j] * Hd[m, i, j]
     U = 0.0
     p_damp = 0.0
     for e in range(ne):
         le = sa.lengths[e]
+        ue = 0.0
+        pe = 0.0
         for i in range(4):
             di = x[4 * e + i] - sa.eps0[4 * e + i]
+            kd = 0.0
+            cv = 0.0
             for j in range(4):
-                dj = x[4 * e + j] - sa.eps0[4 * e + j]
-                U += 0.5 * le * di * sa.stiffness[e, i, j] * dj
-                p_damp += le * v[4 * e + i] * sa.damping[e, i, j] * v[4 * e + j]
+                kd += sa.stiffness[e, i, j] * (x[4 * e + j] - sa.eps0[4 * e + j])
+                cv += sa.damping[e, i, j] * v[4 * e + j]
+            ue += di * kd
+            pe += v[4 * e + i] * cv
+        U += 0.5 * le * ue
+        p_damp += le * pe
     p_damp += p_mass_damp
     E_el = 0.0
     p_load = 0.0
