@@ -296,23 +296,22 @@ def inertial_forces(Hdd, lengths, mass_sec):
     mass (the same roundings as accumulating them node by node)."""
     ne = lengths.shape[0]
     F = np.empty((3 * ne, 4, 3))
+    X0 = np.empty((4, 3))
+    X1 = np.empty((4, 3))
+    X2 = np.empty((4, 3))
     for e in range(ne):
         c = lengths[e] / 12.0
         c2 = 2 * c
         c4 = 4 * c
         Ms = mass_sec[e]
-        H0 = Hdd[3 * e]
-        H1 = Hdd[3 * e + 1]
-        H2 = Hdd[3 * e + 2]
+        mm43_into(Ms, Hdd[3 * e], X0)
+        mm43_into(Ms, Hdd[3 * e + 1], X1)
+        mm43_into(Ms, Hdd[3 * e + 2], X2)
         for i in range(4):
-            m0 = Ms[i, 0]
-            m1 = Ms[i, 1]
-            m2 = Ms[i, 2]
-            m3 = Ms[i, 3]
             for j in range(3):
-                x0 = m0 * H0[0, j] + m1 * H0[1, j] + m2 * H0[2, j] + m3 * H0[3, j]
-                x1 = m0 * H1[0, j] + m1 * H1[1, j] + m2 * H1[2, j] + m3 * H1[3, j]
-                x2 = m0 * H2[0, j] + m1 * H2[1, j] + m2 * H2[2, j] + m3 * H2[3, j]
+                x0 = X0[i, j]
+                x1 = X1[i, j]
+                x2 = X2[i, j]
                 F[3 * e, i, j] = c2 * x0 + c * x1
                 F[3 * e + 1, i, j] = c * x0 + c4 * x1 + c * x2
                 F[3 * e + 2, i, j] = c * x1 + c2 * x2
