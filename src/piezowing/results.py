@@ -25,17 +25,25 @@ def _node_history(X, V, ns, lengths, joints, h_root, idx):
     """
     nt = X.shape[0]
     ne = lengths.shape[0]
-    pos = np.zeros((nt, idx.shape[0], 3))
-    vel = np.zeros((nt, idx.shape[0], 3))
-    frames = np.zeros((nt, idx.shape[0], 3, 3))
+    pos = np.empty((nt, idx.shape[0], 3))
+    vel = np.empty((nt, idx.shape[0], 3))
+    frames = np.empty((nt, idx.shape[0], 3, 3))
+    Xs = np.ascontiguousarray(X[:, :ns], dtype=float)
+    Vs = np.ascontiguousarray(V[:, :ns], dtype=float)
     z = np.zeros(ns)
-    H, Hd, Hdd, Es, Ap = evaluation_workspace(ne)
-    for k in range(nt):
-        forward_into(0, np.ascontiguousarray(X[k, :ns], dtype=float), np.ascontiguousarray(V[k, :ns], dtype=float),
-                     z, lengths, joints, h_root, H, Hd, Hdd, Es, Ap)
-        pos[k] = H[idx, 0]
-        vel[k] = Hd[idx, 0]
-        frames[k] = H[idx, 1:]
+    _, _, Hdd, Es, Ap = evaluation_workspace(ne)
+    # the nodes of a chunk of states straight into arrays of the chunk (the root rates stay
+    # zero), then the wanted nodes picked out of the whole chunk at once: per state only the call
+    chunk = 256
+    Hc = np.zeros((chunk, 3 * ne, 4, 3))
+    Hdc = np.zeros((chunk, 3 * ne, 4, 3))
+    for k0 in range(0, nt, chunk):
+        m = min(chunk, nt - k0)
+        for k in range(m):
+            forward_into(0, Xs[k0 + k], Vs[k0 + k], z, lengths, joints, h_root, Hc[k], Hdc[k], Hdd, Es, Ap)
+        pos[k0:k0 + m] = Hc[:m, idx, 0]
+        vel[k0:k0 + m] = Hdc[:m, idx, 0]
+        frames[k0:k0 + m] = Hc[:m, idx, 1:]
     return pos, vel, frames
 
 
