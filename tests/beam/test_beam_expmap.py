@@ -367,3 +367,22 @@ def test_frames_stay_orthonormal(beam):
         # number of products (<= 24 here) times |kappa| s (<= 20), i.e. a few 1e-14
         np.testing.assert_allclose(W @ W.T, np.eye(3), rtol=0, atol=1e-12)
         assert abs(np.linalg.det(W) - 1.0) <= 1e-12  # proper rotation (no reflection), same tolerance
+
+
+def test_is_identity4_only_for_the_exact_identity():
+    """The sweeps copy instead of multiplying only for an exactly straight joint."""
+    from numba import njit
+
+    from piezowing.beam.expmap import is_identity4
+
+    check = njit(lambda G: is_identity4(G))  # the kernel has no Python wrapper of its own
+    assert check(np.eye(4))
+    G = np.eye(4)
+    G[2, 3] = 1e-300  # any nonzero off-diagonal entry is a real joint
+    assert not check(G)
+    G = np.eye(4)
+    G[1, 1] = np.nextafter(1.0, 2.0)
+    assert not check(G)
+    G = np.eye(4)
+    G[0, 1] = -0.0  # a signed zero is still the identity
+    assert check(G)
