@@ -62,7 +62,7 @@ def run(case: Case, progress=None) -> xr.Dataset:
     res = simulate(sa, x0, v0, an.t_end_s, GeneralizedAlpha(an.dt_s, an.rho_inf),
                    NewtonSettings(rtol=nw.rtol, atol_strain_rate=nw.atol_strain_rate, atol_voltage_V=nw.atol_voltage_V,
                                   atol_current_A=nw.atol_current_A, atol_inflow_m_s=nw.atol_inflow_m_s,
-                                  max_iter=nw.max_iter),
+                                  max_iter=nw.max_iter, kappa=nw.kappa),
                    output_every=an.output_every, progress=progress,
                    step_control=None if an.step_control is None else StepControl(
                        rtol=an.step_control.rtol, atol_strain=an.step_control.atol_strain,

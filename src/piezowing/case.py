@@ -348,6 +348,7 @@ class NewtonOptions(_Strict):
     atol_current_A: float = Field(1e-10, gt=0)
     atol_inflow_m_s: float = Field(1e-7, gt=0)
     max_iter: int = Field(20, ge=1, le=100, description="Newton iterations per step before the tangent is rebuilt (then the step is retried)")
+    kappa: float = Field(0.33, ge=0, le=10, description="rate test: from the third iteration on, accept when the estimated remaining error (last contraction theta: theta/(1-theta) x the increment) is within kappa tolerances; 0 = increment test only")
 
 
 class StaticAnalysis(_Strict):

@@ -31,11 +31,34 @@ def kicked():
 def runs(kicked):
     sa, x0, v0 = kicked
     out = {}
-    # mass_update_after = max_iter: never (plain modified Newton on the stored tangent)
+    # mass_update_after = max_iter: never (plain modified Newton on the stored tangent). The
+    # increment test alone (kappa = 0): both runs then converge far below the tolerance, so the
+    # comparison sees the mass update, not where the rate test happens to stop
     for key, after in (("plain", 20), ("mass", 2)):
         out[key] = simulate(sa, x0, v0, 0.5, GeneralizedAlpha(1e-3, 0.9),
-                            NewtonSettings(rtol=1e-6, mass_update_after=after), output_every=10)
+                            NewtonSettings(rtol=1e-6, mass_update_after=after, kappa=0.0), output_every=10)
     return out
+
+
+def test_rate_test_saves_iterations_within_the_tolerance(kicked):
+    """The rate test (kappa > 0) accepts an iterate from the third iteration on when its
+    estimated remaining error is within kappa tolerances: fewer iterations, a larger but still
+    tolerance-sized error against a solution converged 1000x tighter."""
+    sa, x0, v0 = kicked
+    r = {}
+    for key, kw in (("ref", dict(rtol=1e-9, kappa=0.0)), ("increment", dict(rtol=1e-6, kappa=0.0)),
+                    ("rate", dict(rtol=1e-6, kappa=0.33))):
+        r[key] = simulate(sa, x0, v0, 0.5, GeneralizedAlpha(1e-3, 0.9), NewtonSettings(**kw), output_every=10)
+        assert r[key].complete
+    scale = np.abs(r["ref"].x[:, :40]).max()
+    err = {k: np.abs(r[k].x[:, :40] - r["ref"].x[:, :40]).max() / scale for k in ("increment", "rate")}
+    # measured 1994 -> 1700 iterations in 500 steps; 0.9 leaves room for other iteration paths
+    assert r["rate"].newton_iterations < 0.9 * r["increment"].newton_iterations
+    # measured 7.3e-7 (increment test: it accepts ~0.05 tolerances from the solution) and 3.0e-5
+    # (rate test) of the strain range after 500 steps of this violent motion, which grows the
+    # per-step differences; bounds with 3-10x margin
+    assert err["increment"] < 1e-5, err
+    assert err["rate"] < 1e-4, err
 
 
 def test_mass_update_keeps_the_solution(runs):
@@ -253,8 +276,8 @@ def test_error_feedback_predictor(kicked, runs):
     within the Newton tolerance, fewer iterations."""
     sa, x0, v0 = kicked
     const = simulate(sa, x0, v0, 0.5, GeneralizedAlpha(1e-3, 0.9),
-                     NewtonSettings(rtol=1e-6, predictor="constant_acceleration"), output_every=10)
-    fb = runs["mass"]  # the defaults: error feedback
+                     NewtonSettings(rtol=1e-6, predictor="constant_acceleration", kappa=0.0), output_every=10)
+    fb = runs["mass"]  # the defaults but kappa = 0 (as here): error feedback
     assert NewtonSettings().predictor == "error_feedback"
     assert const.complete and fb.complete
     scale = np.abs(const.x[:, :40]).max()
@@ -282,7 +305,8 @@ def cycle_runs():
     st = solve_static(sa)
     v0 = st.v.copy()
     v0[2:40:4] = 0.05  # flap-bending rates (1/(m s))
-    return {b: simulate(sa, st.x, v0, 3.0, GeneralizedAlpha(1e-3, 0.9), NewtonSettings(refresh_blend=b),
+    # the increment test alone (kappa = 0), as in the runs fixture: the comparison sees the blend
+    return {b: simulate(sa, st.x, v0, 3.0, GeneralizedAlpha(1e-3, 0.9), NewtonSettings(refresh_blend=b, kappa=0.0),
                         output_every=10) for b in (1.0, 0.5)}
 
 

@@ -153,7 +153,7 @@ def simulate(sa: SystemArrays, x0: np.ndarray, v0: np.ndarray, t_end_s: float,
                 # keep the output cadence aligned with global step numbers
                 status, k, t, i_out, nr, ni = march(
                     x, v, a, at, t, h, m, output_every, am, af, beta, gamma, newton.rtol, newton.max_iter,
-                    newton.contraction, newton.refresh_after, newton.mass_update_after, atol, xs, S, Di, BDi, DiC,
+                    newton.contraction, newton.kappa, newton.refresh_after, newton.mass_update_after, atol, xs, S, Di, BDi, DiC,
                     Zref, Mref, flags, W, p_prev, sa, out_t, out_x, out_v, out_a, out_e, i_out, blocks,
                     PREDICTORS[newton.predictor], newton.predictor_feedback, a_hist, bool(energy),
                     float(newton.refresh_blend))
@@ -216,7 +216,7 @@ def _simulate_adaptive(sa, x0, v0, t_end_s, integrator, newton, sc, t0_s, progre
                 bt, bx, bv, ba, be = np.zeros(m), np.zeros((m, n)), np.zeros((m, n)), np.zeros((m, n)), np.zeros((m, 7))
                 status, k, t, i_out, h, nr, ni = march_adaptive(
                     x, v, a, at, t, h, t_end_s, am, af, beta, gamma, newton.rtol, newton.max_iter, newton.contraction,
-                    atol, xs, W, p_prev, sa, bt, bx, bv, ba, be, 0, blocks, sc.rtol, e_atol, sc.dt_min_s, sc.dt_max_s,
+                    newton.kappa, atol, xs, W, p_prev, sa, bt, bx, bv, ba, be, 0, blocks, sc.rtol, e_atol, sc.dt_min_s, sc.dt_max_s,
                     sc.safety, sc.shrink, sc.grow, m, newton.broyden)
                 steps += k
                 rej += nr

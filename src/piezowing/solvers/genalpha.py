@@ -83,7 +83,10 @@ class NewtonSettings:
     the predicted configuration (an analytic O(ne^2) update, no residual evaluations) before a
     step whose predecessor needed more than ``mass_update_after`` iterations (``max_iter`` or
     more: never). ``broyden`` (error-controlled steps only) updates the stored inverse between
-    refreshes instead.
+    refreshes instead. An iteration converges when its increment is within the tolerance or,
+    from the third iteration on, when the error it leaves, estimated from the last contraction
+    ratio, is within ``kappa`` tolerances (:func:`_newton_verdict`; ``kappa = 0``: the increment
+    test alone).
     """
 
     # 1e-5: on the seed-wing limit cycle (dt = 1 ms) the 100 s amplitude and RMS voltages move by
@@ -98,6 +101,15 @@ class NewtonSettings:
     # 12 -> 198 / 194 / 175-186 / 187 / 199 / 202 (7: 5.5 iterations and 0.004 refreshes per step)
     max_iter: int = 20
     contraction: float = 0.95
+    # rate test: from the third iteration on, also accept an iterate whose remaining error,
+    # estimated from the last contraction theta as theta / (1 - theta) times its increment, is
+    # within kappa tolerances (0: the increment test alone). 0.33 is IDA's constant, not tuned
+    # here. The seed wing's 100 s limit cycle (72.5 m/s, dt = 1 ms, rtol 1e-5), kappa 0 / 0.33 /
+    # 1: 3.90 / 3.19 / 3.00 iterations per step; LCO amplitude and total RMS voltage over
+    # 90-100 s against rtol 1e-7 (0.0994024 m, 109.92377 V): +0.0007 % / +0.0005 % (kappa 0),
+    # -0.005 % / -0.009 % (0.33), -0.008 % / -0.011 % (1); the time step's own error is ~2 %
+    # (docs/performance.md, "Ninth round")
+    kappa: float = 0.33
     refresh_after: int = 7
     # 2: the mass update every step on the limit cycle (4 / 5 / 6: 206 / 244 / 286 us per step
     # against 175-186), and rarely on gentle motions (2 iterations per step), where it would cost
@@ -138,6 +150,8 @@ class NewtonSettings:
             raise ValueError(f"NewtonSettings.refresh_blend must be in (0, 1], got {self.refresh_blend!r}")
         if not (0.0 <= self.predictor_feedback < 1.0):
             raise ValueError(f"NewtonSettings.predictor_feedback must be in [0, 1), got {self.predictor_feedback!r}")
+        if not (self.kappa >= 0.0 and math.isfinite(self.kappa)):
+            raise ValueError(f"NewtonSettings.kappa must be >= 0 and finite, got {self.kappa!r}")
         for name in ("refresh_after", "mass_update_after"):
             if getattr(self, name) < 0:
                 raise ValueError(f"NewtonSettings.{name} must be >= 0, got {getattr(self, name)!r}")
@@ -206,13 +220,26 @@ def _apply_increment(g, x1, v1, a1, cx, cv, atol, rtol, vref, s):
 
 
 @njit(cache=True, inline="always")  # glue: inlined into both Newton loops
-def _newton_verdict(it, err, prev_err, err0, contraction):
-    """(stop, converged, improved) after iteration ``it``: stop when converged (``err <= 1``),
-    non-finite, or contracting by less than ``contraction`` from the third iteration on;
-    ``improved``: the iterate is at least 10x closer than the first."""
+def _newton_verdict(it, err, prev_err, err0, contraction, kappa):
+    """(stop, converged, improved) after iteration ``it``: stop when converged, non-finite, or
+    contracting by less than ``contraction`` from the third iteration on; ``improved``: the
+    iterate is at least 10x closer than the first.
+
+    Converged: the increment is within the tolerance (``err <= 1``, ``err`` its weighted norm in
+    units of the tolerance) or, from the third iteration on, the error left in the updated
+    iterate, estimated from the last contraction ``theta = err / prev_err`` as
+    ``theta / (1 - theta) err`` (the geometric tail of the remaining increments), is at most
+    ``kappa`` (the rate test of stiff integrators: Hairer & Wanner's RADAU5, IDA's 0.33). Not
+    from the second iteration: its ratio measures the predictor error's fast (mass-controlled)
+    part, which converges ~4x faster than what remains (the seed wing's limit cycle: median
+    0.013 against 0.055), and would accept too early.
+    """
     if not math.isfinite(err):
         return True, False, False
     if err <= 1.0:
+        return True, True, True
+    if it > 1 and err < prev_err and err * err <= kappa * (prev_err - err):
+        # theta / (1 - theta) err <= kappa with theta = err / prev_err, without the division
         return True, True, True
     if it > 1 and err > contraction * prev_err:
         return True, False, err < 0.1 * err0
@@ -220,7 +247,7 @@ def _newton_verdict(it, err, prev_err, err0, contraction):
 
 
 @njit(cache=True, inline="always")  # glue: inlined so its callees are optimized once, in march
-def _newton(x1, v1, a1, t1, cx, cv, Sinv, atol, rtol, vref, max_iter, contraction, broyden, sa, ws):
+def _newton(x1, v1, a1, t1, cx, cv, Sinv, atol, rtol, vref, max_iter, contraction, kappa, broyden, sa, ws):
     """Modified Newton on A_{n+1} in place. Returns (converged, iterations, improved).
 
     ``improved``: the last iterate is at least 10x closer than the first (a retry may go on
@@ -280,7 +307,7 @@ def _newton(x1, v1, a1, t1, cx, cv, Sinv, atol, rtol, vref, max_iter, contractio
         err = _apply_increment(g, x1, v1, a1, cx, cv, atol, rtol, vref, s_old)
         if it == 0:
             err0 = err
-        stop, converged, improved = _newton_verdict(it, err, prev_err, err0, contraction)
+        stop, converged, improved = _newton_verdict(it, err, prev_err, err0, contraction, kappa)
         if stop:
             its = it + 1
             break
@@ -592,7 +619,7 @@ def schur_solve_into(r, ns, LU, piv, Di, BDi, DiC, env_Di, env_DiC, g):
 
 @njit(cache=True, inline="always")  # glue: inlined so its callees are optimized once, in march
 def _newton_schur(ev, x1, v1, a1, t1, cx, cv, ns, LU, piv, Di, BDi, DiC, env_Di, env_DiC, atol, rtol, vref, max_iter,
-                  contraction, sa, ws, S0, e0, g):
+                  contraction, kappa, sa, ws, S0, e0, g):
     """Modified Newton on A_{n+1} in place with the Schur-complement solve of the step's tangent
     (see :func:`march`). Returns (converged, iterations, improved) as :func:`_newton`. ``S0``,
     ``e0`` (the placeholders of :func:`~piezowing.system.evaluate_residual`) and ``g`` (length n)
@@ -609,7 +636,7 @@ def _newton_schur(ev, x1, v1, a1, t1, cx, cv, ns, LU, piv, Di, BDi, DiC, env_Di,
         err = _apply_increment(g, x1, v1, a1, cx, cv, atol, rtol, vref, g)
         if it == 0:
             err0 = err
-        stop, converged, improved = _newton_verdict(it, err, prev_err, err0, contraction)
+        stop, converged, improved = _newton_verdict(it, err, prev_err, err0, contraction, kappa)
         if stop:
             its = it + 1
             break
@@ -682,7 +709,7 @@ def _step_matrix(Zref, Mnow, Mref, DiC, beta_s, delta_s, moved, Z, DiCs, dG):
 
 
 def _march(ev, mass_fn, schur_fn, x, v, a, at, t, h, n_steps, out_every, am, af, beta, gamma, rtol, max_iter, contraction,
-          refresh_after, mass_after, atol, xscale, S, Di, BDi, DiC, Zref, Mref, flags, W, p_prev, sa, out_t, out_x,
+          kappa, refresh_after, mass_after, atol, xscale, S, Di, BDi, DiC, Zref, Mref, flags, W, p_prev, sa, out_t, out_x,
           out_v, out_a, out_e, i_out, block_start, predictor, theta, a_hist, energy, blend):
     """Advance ``n_steps`` steps in place. Returns (status, steps_done, t, i_out, n_refresh, n_iter).
 
@@ -839,7 +866,7 @@ def _march(ev, mass_fn, schur_fn, x, v, a, at, t, h, n_steps, out_every, am, af,
                     need_refresh = True  # not a failure yet: the retry refreshes the tangent
                     continue
             converged, it_used, improved = _newton_schur(ev, x1, v1, a1, t1, cx, cv, ns, LU, piv, Di, BDi, DiCs, env_Di,
-                                                         env_DiC, atol, rtol, vref, max_iter, contraction, sa, ws,
+                                                         env_DiC, atol, rtol, vref, max_iter, contraction, kappa, sa, ws,
                                                          S0, e0, g)
             n_iter_total += it_used
             if converged:
@@ -940,7 +967,7 @@ class StepControl:
 
 
 @njit(cache=True)
-def march_adaptive(x, v, a, at, t, h, t_stop, am, af, beta, gamma, rtol, max_iter, contraction, atol, xscale,
+def march_adaptive(x, v, a, at, t, h, t_stop, am, af, beta, gamma, rtol, max_iter, contraction, kappa, atol, xscale,
                    W, p_prev, sa, out_t, out_x, out_v, out_a, out_e, i_out, block_start, e_rtol, e_atol,
                    dt_min, dt_max, safety, shrink, grow, max_steps, broyden):
     """Error-controlled steps from t until t_stop (or until the output buffer is full).
@@ -980,7 +1007,7 @@ def march_adaptive(x, v, a, at, t, h, t_stop, am, af, beta, gamma, rtol, max_ite
             if not inverse_into(S, Sinv, work):
                 return 1, steps, t, i_out, h, n_rej, n_iter_total
             h_tan = h
-        converged, its, _ = _newton(x1, v1, a1, t1, cx, cv, Sinv, atol, rtol, vref, max_iter, contraction, broyden, sa, ws)
+        converged, its, _ = _newton(x1, v1, a1, t1, cx, cv, Sinv, atol, rtol, vref, max_iter, contraction, kappa, broyden, sa, ws)
         n_iter_total += its
         if not converged:
             n_rej += 1
