@@ -405,7 +405,7 @@ def _apparent_mass_add(H, xi, sa, Mff, G, psi_col, psi_row):
         raise ValueError("step_mass_into: more strips than elements (strip e sits on element e)")
     rho = sa.aero_rho
     Cmp = np.zeros((6, 6))  # composite sum_e Lsum_e R_e of the strips outboard of the current element
-    F = np.empty((6, 6))
+    Ls = np.empty((6, 2))  # Lsum = L_0 + L_1 + L_2 of the current strip (its F = Lsum R has rank 2)
     R = np.empty((2, 6))
     Lw = np.empty((3, 6, 2))  # L_0, L_1, L_2
     L1 = Lw[1]
@@ -454,8 +454,8 @@ def _apparent_mass_add(H, xi, sa, Mff, G, psi_col, psi_row):
                 R[1, q] = ma * (dd * zn[q] + m11 * tq)
                 gv[q] = zn[q] - (0.5 * b - dd) * tq
             for q in range(6):
-                for r in range(6):
-                    F[q, r] = 0.0
+                Ls[q, 0] = 0.0
+                Ls[q, 1] = 0.0
             for k in range(3):
                 m = 3 * e + k
                 pk0 = H[m, 0, 0]
@@ -471,8 +471,8 @@ def _apparent_mass_add(H, xi, sa, Mff, G, psi_col, psi_row):
                 Lk[5, 0] = w * (pk0 * az1 - pk1 * az0)
                 for q in range(6):
                     Lk[q, 1] = w * tv[q]
-                    for r in range(6):
-                        F[q, r] += Lk[q, 0] * R[0, r] + Lk[q, 1] * R[1, r]
+                    Ls[q, 0] += Lk[q, 0]
+                    Ls[q, 1] += Lk[q, 1]
         for jd in range(4):
             d = 4 * e + jd
             X = xi[d, 1]
@@ -487,11 +487,6 @@ def _apparent_mass_add(H, xi, sa, Mff, G, psi_col, psi_row):
                 psi[d, q] += acc
                 phi[d, q] += acct
             if strip:
-                for q in range(6):
-                    acc = 0.0
-                    for r in range(6):
-                        acc += F[q, r] * Xm[r]
-                    psi[d, q] += acc
                 l0 = 0.0
                 l1 = 0.0
                 for q in range(6):
@@ -507,6 +502,8 @@ def _apparent_mass_add(H, xi, sa, Mff, G, psi_col, psi_row):
                 rx[jd, 0] = r0
                 rx[jd, 1] = r1
                 for q in range(6):
+                    # F xi_d(n) = Lsum (R xi_d(n)) into the column vector, R^T (L_1, L_2 parts) into the row one
+                    psi[d, q] += Ls[q, 0] * r0 + Ls[q, 1] * r1
                     phi[d, q] += R[0, q] * l0 + R[1, q] * l1
         # the element's own 4 x 4 block: outboard strips through the end twists, its strip directly
         for jc in range(4):
@@ -522,7 +519,7 @@ def _apparent_mass_add(H, xi, sa, Mff, G, psi_col, psi_row):
         if strip:
             for q in range(6):
                 for r in range(6):
-                    Cmp[q, r] += F[q, r]
+                    Cmp[q, r] += Ls[q, 0] * R[0, r] + Ls[q, 1] * R[1, r]
             for d in range(4 * (e + 1)):
                 tw = xi[d, 0] if d >= 4 * e else xi[d, 1]
                 acc = 0.0
