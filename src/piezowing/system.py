@@ -548,7 +548,7 @@ def step_mass_into(eps, sa, M):
 
 @njit(cache=True, inline="always")  # one call site (evaluate); kept apart for reading
 def _residual_body(x, v, a, t, lf, sa, pw, powers_only, e0, H, Hd, Hdd, Es, Ap):
-    """Residual r(X, V, A, t); with ``pw`` of length 7 also the powers (see :func:`_powers_into`).
+    """Residual r(X, V, A, t); with ``pw`` of length 7 (or 8) also the powers (see :func:`_powers_into`).
 
     ``powers_only`` skips the generalized forces (only the inflow rows are filled). The
     kinematics go into ``H, Hd, Hdd, Es, Ap``, recomputed from element ``e0`` on (the ones
@@ -568,7 +568,7 @@ def _residual_body(x, v, a, t, lf, sa, pw, powers_only, e0, H, Hd, Hdd, Es, Ap):
     Fe = external_forces(t, lf, H, sa)
     if nin > 0:
         aero_strips(t, H, Hd, Hdd, v[i_in:], a[i_in:], sa, Fe, r[i_in:])
-    if pw.shape[0] == 7:
+    if pw.shape[0] >= 7:
         _powers_into(x, v, a, Hd, Fe, sa, pw)
     if powers_only:
         return r
@@ -635,35 +635,52 @@ def _powers_into(x, v, a, Hd, Fe, sa, pw):
     """Energies and powers for the energy balance (FORMULATION.md sec. 4) into ``pw``.
 
     ``pw`` = (kinetic, strain, electric_stored, p_ext, p_damp, p_load, p_source); ``Fe`` are the
-    nodal external (and aerodynamic) generalized forces, ``Hd`` the nodal rates.
+    nodal external (and aerodynamic) generalized forces, ``Hd`` the nodal rates. A ``pw`` of
+    length 8 with ``pw[7] != 0`` asks for the powers without the kinetic energy (``pw[0]`` is left
+    as it is; the step loops need it at stored states only), unless mass-proportional damping
+    needs it for its power.
     """
     ne = sa.lengths.shape[0]
     ns = 4 * ne
     npo = sa.port_Cp.shape[0]
     nrl = sa.rl_R.shape[0]
-    # T = 1/2 hdot^T M hdot and the mass-proportional damping power alpha hdot^T M hdot, from
-    # one product M hdot
-    Fm = inertial_forces(Hd, sa.lengths, sa.mass_sec)
+    kinetic = pw.shape[0] == 7 or pw[7] == 0.0
+    for e in range(ne):
+        if sa.mass_damping[e] != 0.0:
+            kinetic = True
     # sums node by node and element by element (short dependency chains: these loops are
     # latency-bound)
-    T = 0.0
+    T = pw[0]
     p_mass_damp = 0.0
     p_ext = 0.0
-    for e in range(ne):
-        te = 0.0
-        for k in range(3):
-            m = 3 * e + k
-            tm = 0.0
+    if kinetic:
+        # T = 1/2 hdot^T M hdot and the mass-proportional damping power alpha hdot^T M hdot,
+        # from one product M hdot
+        Fm = inertial_forces(Hd, sa.lengths, sa.mass_sec)
+        T = 0.0
+        for e in range(ne):
+            te = 0.0
+            for k in range(3):
+                m = 3 * e + k
+                tm = 0.0
+                pm = 0.0
+                for i in range(4):
+                    for j in range(3):
+                        hv = Hd[m, i, j]
+                        tm += Fm[m, i, j] * hv
+                        pm += Fe[m, i, j] * hv
+                te += tm
+                p_ext += pm
+            T += 0.5 * te
+            p_mass_damp += sa.mass_damping[e] * te
+    else:
+        # the external power alone, in the same order
+        for m in range(3 * ne):
             pm = 0.0
             for i in range(4):
                 for j in range(3):
-                    hv = Hd[m, i, j]
-                    tm += Fm[m, i, j] * hv
-                    pm += Fe[m, i, j] * hv
-            te += tm
+                    pm += Fe[m, i, j] * Hd[m, i, j]
             p_ext += pm
-        T += 0.5 * te
-        p_mass_damp += sa.mass_damping[e] * te
     U = 0.0
     p_damp = 0.0
     for e in range(ne):
@@ -733,7 +750,8 @@ def evaluate(x, v, a, t, lf, sa, S, j1, cx, cv, ca, xscale, skip_ext, pw, ws):
       ``S`` by one-sided differences of the residual (O(ne) each, so O(ne^2) in all);
       ``skip_ext`` skips the extension columns, which ``EA`` dominates (the time integrator
       refreshes only the twist and bending columns, which follow the configuration).
-    * ``pw`` of length 7: the energies and powers at (X, V, A) into it (:func:`_powers_into`);
+    * ``pw`` of length 7: the energies and powers at (X, V, A) into it (:func:`_powers_into`;
+      length 8 with ``pw[7] != 0``: the powers without the kinetic energy);
       ``j1 < 0`` then skips the generalized forces (only the inflow rows of the returned
       residual are filled, the others are zero).
 

@@ -225,3 +225,23 @@ def test_energy_accounting_off_leaves_the_motion_unchanged(released_beam):
     assert np.all(np.isnan(off.energy)) and np.all(np.isfinite(on.energy))
     with pytest.raises(ValueError, match="fixed steps only"):
         simulate(*args, energy=False, step_control=StepControl())
+
+
+def test_stored_energies_are_those_of_the_stored_states(released_beam):
+    """The step loop evaluates the kinetic energy at stored states only (the powers every step):
+    the stored energies equal a direct evaluation at each stored state, and the accumulated
+    works do not depend on how often states are stored."""
+    from piezowing.system import powers
+
+    sa, x0, T1 = released_beam
+    args = (sa, x0, np.zeros_like(x0), 2 * T1, GeneralizedAlpha(T1 / 100, 0.9), NewtonSettings())
+    every3 = simulate(*args, output_every=3)
+    every1 = simulate(*args, output_every=1)
+    assert every3.complete and every1.complete
+    for k in (1, len(every3.t) // 2, len(every3.t) - 1):
+        direct = powers(every3.x[k], every3.v[k], every3.a[k], every3.t[k], sa)
+        # the same kernel on the same state: equal to round-off
+        np.testing.assert_allclose(every3.energy[k, :3], direct[:3], rtol=1e-12, atol=1e-15)
+    # the trapezoidal works sum the same per-step powers whatever the output cadence
+    np.testing.assert_array_equal(every3.energy[:, 3:], every1.energy[::3, 3:])
+    np.testing.assert_array_equal(every3.energy[:, :3], every1.energy[::3, :3])

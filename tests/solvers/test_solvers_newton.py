@@ -209,12 +209,13 @@ def test_schur_solve_equals_the_dense_solve():
         LU = Z + dM  # the step's moved mass block enters the Schur complement only
         piv = np.empty(ns, np.int64)
         ok = ok and lu_factor_into(LU, piv)
-        e1, e2 = np.zeros((m, 2), np.int64), np.zeros((m, 2), np.int64)
+        e1, e2, e3 = np.zeros((m, 2), np.int64), np.zeros((m, 2), np.int64), np.zeros((ns, 2), np.int64)
         row_envelopes(Di, e1)
         row_envelopes(DiC, e2)
+        row_envelopes(BDi, e3)
         g = np.empty(n)
-        schur_solve_into(r, ns, LU, piv, Di, BDi, DiC, e1, e2, g)
-        return ok, g
+        schur_solve_into(r, ns, LU, piv, Di, BDi, DiC, e1, e2, e3, g)
+        return ok, g, e3
 
     rng = np.random.default_rng(2)
     ns, nb, nblk = 12, 4, 3  # strains, and three 4 x 4 first-order blocks
@@ -225,10 +226,12 @@ def test_schur_solve_equals_the_dense_solve():
         D[k * nb:(k + 1) * nb, k * nb:(k + 1) * nb] = rng.standard_normal((nb, nb)) + 5.0 * np.eye(nb)
     S[ns:, ns:] = D
     S[ns:ns + nb, 8:ns] = 0.0  # the first strip does not see the outboard strains
+    S[8:ns, ns:ns + nb] = 0.0  # nor do the outboard strains see the first strip
     dM = 0.1 * rng.standard_normal((ns, ns))
     r = rng.standard_normal(n)
-    ok, g = solve(S, ns, r, dM)
+    ok, g, env_BDi = solve(S, ns, r, dM)
     assert ok
+    assert (env_BDi[8:, 0] == nb).all() and (env_BDi[:8, 0] == 0).all()  # the envelope skips that block
     S2 = S.copy()
     S2[:ns, :ns] += dM
     ref = np.linalg.solve(S2, r)

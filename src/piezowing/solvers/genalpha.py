@@ -325,10 +325,13 @@ def _record(ev, x, v, a, t, h, W, p_prev, sa, out_t, out_x, out_v, out_a, out_e,
     """Accumulate the energy terms over the step (trapezoidal) and store the state if asked.
 
     Without ``energy`` the energy terms are not evaluated (``pw``, the caller's zeroed array of
-    7, stays zero and zeros are stored); ``S0``, ``e0``: the placeholders of
-    :func:`~piezowing.system.evaluate_energies`.
+    8, stays zero and zeros are stored); ``S0``, ``e0``: the placeholders of
+    :func:`~piezowing.system.evaluate_energies`. The kinetic energy is evaluated at the stored
+    states only (``pw[7]``, see :func:`~piezowing.system._powers_into`): the powers are needed
+    every step, the energies where they are stored (~1 us per step).
     """
     if energy:
+        pw[7] = 0.0 if store else 1.0
         evaluate_energies(ev, x, v, a, t, sa, S0, e0, pw, ws)
     T, U, Eel, pe, pd, pl, ps = pw[0], pw[1], pw[2], pw[3], pw[4], pw[5], pw[6]
     W[0] += 0.5 * h * (p_prev[0] + pe)
@@ -594,17 +597,19 @@ def row_envelopes(A, env):
 
 
 @njit(cache=True, no_cpython_wrapper=True, no_cfunc_wrapper=True, fastmath={"reassoc", "contract"})
-def schur_solve_into(r, ns, LU, piv, Di, BDi, DiC, env_Di, env_DiC, g):
+def schur_solve_into(r, ns, LU, piv, Di, BDi, DiC, env_Di, env_DiC, env_BDi, g):
     """g = S^-1 r by the Schur complement: g1 = Z^-1 (r1 - B D^-1 r2), g2 = D^-1 r2 - D^-1 C g1.
 
-    The products with ``Di`` (block diagonal: a block per strip and one for the circuits) and
-    ``DiC`` (a strip sees the strains upstream of it) run over their rows' nonzero envelopes.
+    The products with ``Di`` (block diagonal: a block per strip and one for the circuits),
+    ``DiC`` (a strip sees the strains upstream of it) and ``BDi`` (a strain sees the strips
+    outboard of it, and its port) run over their rows' nonzero envelopes (:func:`row_envelopes`;
+    on the seed wing 1645 of ``BDi``'s 2800 entries).
     """
     n = r.shape[0]
     m = n - ns
     for i in range(ns):
         acc = r[i]
-        for j in range(m):
+        for j in range(env_BDi[i, 0], env_BDi[i, 1]):
             acc -= BDi[i, j] * r[ns + j]
         g[i] = acc
     lu_solve_into(LU, piv, g[:ns])
@@ -618,8 +623,8 @@ def schur_solve_into(r, ns, LU, piv, Di, BDi, DiC, env_Di, env_DiC, g):
 
 
 @njit(cache=True, inline="always")  # glue: inlined so its callees are optimized once, in march
-def _newton_schur(ev, x1, v1, a1, t1, cx, cv, ns, LU, piv, Di, BDi, DiC, env_Di, env_DiC, atol, rtol, vref, max_iter,
-                  contraction, kappa, sa, ws, S0, e0, g):
+def _newton_schur(ev, x1, v1, a1, t1, cx, cv, ns, LU, piv, Di, BDi, DiC, env_Di, env_DiC, env_BDi, atol, rtol, vref,
+                  max_iter, contraction, kappa, sa, ws, S0, e0, g):
     """Modified Newton on A_{n+1} in place with the Schur-complement solve of the step's tangent
     (see :func:`march`). Returns (converged, iterations, improved) as :func:`_newton`. ``S0``,
     ``e0`` (the placeholders of :func:`~piezowing.system.evaluate_residual`) and ``g`` (length n)
@@ -631,7 +636,7 @@ def _newton_schur(ev, x1, v1, a1, t1, cx, cv, ns, LU, piv, Di, BDi, DiC, env_Di,
     its = max_iter
     for it in range(max_iter):
         r = evaluate_residual(ev, x1, v1, a1, t1, 1.0, sa, S0, e0, ws)
-        schur_solve_into(r, ns, LU, piv, Di, BDi, DiC, env_Di, env_DiC, g)
+        schur_solve_into(r, ns, LU, piv, Di, BDi, DiC, env_Di, env_DiC, env_BDi, g)
         # the increment overwrites g (the next iteration solves into it again)
         err = _apply_increment(g, x1, v1, a1, cx, cv, atol, rtol, vref, g)
         if it == 0:
@@ -765,10 +770,11 @@ def _march(ev, mass_fn, schur_fn, x, v, a, at, t, h, n_steps, out_every, am, af,
     Sold = np.empty((n, ns))
     piv = np.empty(ns, dtype=np.int64)
     env_Di = np.zeros((n - ns, 2), dtype=np.int64)
+    env_BDi = np.zeros((ns, 2), dtype=np.int64)
     env_DiC = np.zeros((n - ns, 2), dtype=np.int64)
     ws = evaluation_workspace(ns // 4)
     g = np.empty(n)  # scratch of the Newton loop and the step's energy terms
-    pw = np.zeros(7)
+    pw = np.zeros(8)  # the step's energy terms and _record's flag
     S0 = np.empty((0, 0))
     e0 = np.empty(0)
     nst = Mref.shape[0] - ns  # strips whose inflow rows follow the configuration (see step_mass_into)
@@ -785,6 +791,7 @@ def _march(ev, mass_fn, schur_fn, x, v, a, at, t, h, n_steps, out_every, am, af,
         flags[0] = 1
     row_envelopes(Di, env_Di)
     row_envelopes(DiC, env_DiC)
+    row_envelopes(BDi, env_BDi)
     _inflow_directions(BDi, Di, sa, ns, i_strip, beta_s, delta_s, env_DiC)
     mass_due = True  # the step tangent is factored before the first step
     for step in range(n_steps):
@@ -840,6 +847,7 @@ def _march(ev, mass_fn, schur_fn, x, v, a, at, t, h, n_steps, out_every, am, af,
                     return 1, step, t, i_out, n_refresh, n_iter_total
                 row_envelopes(Di, env_Di)
                 row_envelopes(DiC, env_DiC)
+                row_envelopes(BDi, env_BDi)
                 _inflow_directions(BDi, Di, sa, ns, i_strip, beta_s, delta_s, env_DiC)
                 # the mass at this configuration; a blended tangent carries the same blend of the
                 # two masses, which the step's matrix then moves to this one
@@ -866,7 +874,7 @@ def _march(ev, mass_fn, schur_fn, x, v, a, at, t, h, n_steps, out_every, am, af,
                     need_refresh = True  # not a failure yet: the retry refreshes the tangent
                     continue
             converged, it_used, improved = _newton_schur(ev, x1, v1, a1, t1, cx, cv, ns, LU, piv, Di, BDi, DiCs, env_Di,
-                                                         env_DiC, atol, rtol, vref, max_iter, contraction, kappa, sa, ws,
+                                                         env_DiC, env_BDi, atol, rtol, vref, max_iter, contraction, kappa, sa, ws,
                                                          S0, e0, g)
             n_iter_total += it_used
             if converged:
@@ -985,7 +993,7 @@ def march_adaptive(x, v, a, at, t, h, t_stop, am, af, beta, gamma, rtol, max_ite
     Sinv = np.zeros((n, n))
     work = np.empty((n, n))
     ws = evaluation_workspace(sa.lengths.shape[0])
-    pw = np.zeros(7)  # the step's energy terms
+    pw = np.zeros(8)  # the step's energy terms and _record's flag
     S0 = np.empty((0, 0))
     e0 = np.empty(0)
     ce = abs(beta - 1.0 / 6.0)
