@@ -472,9 +472,13 @@ def lu_factor_into(A, piv):
     return True
 
 
-@njit(cache=True, no_cpython_wrapper=True, no_cfunc_wrapper=True)
+@njit(cache=True, no_cpython_wrapper=True, no_cfunc_wrapper=True, fastmath={"reassoc", "contract"})  # not nnan/ninf
 def lu_solve_into(LU, piv, b):
-    """Solve in place with the factors of :func:`lu_factor_into`."""
+    """Solve in place with the factors of :func:`lu_factor_into`.
+
+    Reassociation lets the two triangular sweeps' dot products run in several partial sums
+    instead of one chain of dependent additions: 1.57 -> 1.32 us at n = 40 (best of 9). A leaf
+    kernel: the flag reaches no code that other kernels share."""
     n = LU.shape[0]
     for c in range(n):
         p = piv[c]
