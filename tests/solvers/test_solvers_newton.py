@@ -393,3 +393,20 @@ def test_step_matrix_is_the_schur_complement_of_the_moved_tangent(circuit):
     assert np.abs(DiCs - DiC2).max() < 1e-10 * np.abs(DiC2).max()
     assert np.abs(Zref - Z2).max() > 1e-2 * np.abs(Z2).max()
     assert np.abs(DiC - DiC2).max() > 1e-2 * np.abs(DiC2).max()
+
+
+def test_case_option_kappa_reaches_the_integrator():
+    """``analysis.newton.kappa`` of a case file is the integrator's: 0 (the increment test alone)
+    takes more iterations than the default on the kicked torsional motion."""
+    from piezowing.studies.seed_wing import _with
+
+    base = pw.load_case("seed_wing_lco_harvesting")
+    assert base.analysis.newton.kappa == NewtonSettings().kappa  # the case default is the library's
+    rates = [0.0, 5.0, 0.0, 0.0] * 10  # twist rates kicked as in the kicked fixture
+    its = {}
+    for kappa in (0.0, 0.33):
+        ds = pw.run(_with(base, **{"analysis.t_end_s": 0.1, "analysis.initial_strain_rate": rates,
+                                   "analysis.newton.kappa": kappa}))
+        its[kappa] = ds.attrs["newton_iterations"]
+    # measured 334 -> 303 iterations in 100 steps
+    assert its[0.33] < its[0.0], its
