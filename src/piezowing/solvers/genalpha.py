@@ -107,7 +107,7 @@ class NewtonSettings:
     # here. The seed wing's 100 s limit cycle (72.5 m/s, dt = 1 ms, rtol 1e-5), kappa 0 / 0.33 /
     # 1: 3.90 / 3.19 / 3.00 iterations per step; LCO amplitude and total RMS voltage over
     # 90-100 s against rtol 1e-7 (0.0994024 m, 109.92377 V): +0.0007 % / +0.0005 % (kappa 0),
-    # -0.005 % / -0.009 % (0.33), -0.008 % / -0.011 % (1); the time step's own error is ~2 %
+    # -0.005 % / -0.009 % (0.33), -0.008 % / -0.010 % (1); the time step's own error is ~2 %
     # (docs/performance.md, "Ninth round")
     kappa: float = 0.33
     refresh_after: int = 7
