@@ -647,12 +647,18 @@ def _powers_into(x, v, a, Hd, Fe, sa, pw):
     kinetic = pw.shape[0] == 7 or pw[7] == 0.0
     for e in range(ne):
         if sa.mass_damping[e] != 0.0:
-            kinetic = True
+            kinetic = True  # its power needs hdot^T M hdot
     # sums node by node and element by element (short dependency chains: these loops are
     # latency-bound)
+    p_ext = 0.0
+    for m in range(3 * ne):
+        pm = 0.0
+        for i in range(4):
+            for j in range(3):
+                pm += Fe[m, i, j] * Hd[m, i, j]
+        p_ext += pm
     T = pw[0]
     p_mass_damp = 0.0
-    p_ext = 0.0
     if kinetic:
         # T = 1/2 hdot^T M hdot and the mass-proportional damping power alpha hdot^T M hdot,
         # from one product M hdot
@@ -663,24 +669,12 @@ def _powers_into(x, v, a, Hd, Fe, sa, pw):
             for k in range(3):
                 m = 3 * e + k
                 tm = 0.0
-                pm = 0.0
                 for i in range(4):
                     for j in range(3):
-                        hv = Hd[m, i, j]
-                        tm += Fm[m, i, j] * hv
-                        pm += Fe[m, i, j] * hv
+                        tm += Fm[m, i, j] * Hd[m, i, j]
                 te += tm
-                p_ext += pm
             T += 0.5 * te
             p_mass_damp += sa.mass_damping[e] * te
-    else:
-        # the external power alone, in the same order
-        for m in range(3 * ne):
-            pm = 0.0
-            for i in range(4):
-                for j in range(3):
-                    pm += Fe[m, i, j] * Hd[m, i, j]
-            p_ext += pm
     U = 0.0
     p_damp = 0.0
     for e in range(ne):
