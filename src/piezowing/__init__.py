@@ -9,6 +9,10 @@ Quick start::
 __version__ = "0.1.0"
 
 
+#: hash of the sources of the modules that define compiled kernels (keys the caches)
+_SOURCE_HASH = ""
+
+
 def _numba_cache_dir() -> None:
     """Key the on-disk Numba cache by a hash of this package's sources.
 
@@ -27,8 +31,6 @@ def _numba_cache_dir() -> None:
     # fast at all three (limit cycle: 306-308 us/step at 1 and 2; benchmarks/run_all.py);
     # NUMBA_OPT wins
     opt = os.environ.setdefault("NUMBA_OPT", "1") if "numba" not in sys.modules else "preset"
-    if "NUMBA_CACHE_DIR" in os.environ:
-        return
     root = Path(__file__).parent
     h = hashlib.sha1()
     for p in sorted(root.rglob("*.py")):
@@ -38,8 +40,12 @@ def _numba_cache_dir() -> None:
         h.update(p.relative_to(root).as_posix().encode())
         h.update(src)
     h.update(f"opt={opt}".encode())
+    global _SOURCE_HASH
+    _SOURCE_HASH = h.hexdigest()
+    if "NUMBA_CACHE_DIR" in os.environ:
+        return
     base = Path(os.environ.get("XDG_CACHE_HOME", Path.home() / ".cache"))
-    path = base / "piezowing" / "numba" / h.hexdigest()[:16]
+    path = base / "piezowing" / "numba" / _SOURCE_HASH[:16]
     os.environ["NUMBA_CACHE_DIR"] = str(path)
     if "numba" in sys.modules:  # numba already configured: point it there directly
         sys.modules["numba"].config.CACHE_DIR = str(path)

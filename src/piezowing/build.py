@@ -183,7 +183,7 @@ def build_model(case: Case) -> Model:
         semichord = 0.5 * a.chord_m
         d = a.reference_axis_from_le_m - semichord  # distance of the midchord ahead of the reference axis
         if case.gust is not None and a.speed_m_s > 0:
-            from .system import nodal_states
+            from .system import nodal_states_py as nodal_states
 
             pre = mb.build()
             H, _ = nodal_states(np.r_[pre.arrays.eps0, np.zeros(pre.n_ports + pre.arrays.rl_R.shape[0])],

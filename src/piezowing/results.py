@@ -8,9 +8,9 @@ import numpy as np
 import xarray as xr
 
 from . import __version__
-from .beam.kinematics import forward_into
+from .beam.kinematics import forward_into_py
 from .build import unique_nodes
-from .system import PORT_PRESCRIBED, evaluation_workspace
+from .system import PORT_PRESCRIBED, evaluation_workspace_py
 
 COMPONENTS = ["eps_x", "kappa_x", "kappa_y", "kappa_z"]
 STRAIN_UNITS = "eps_x: 1, kappa_x/kappa_y/kappa_z: 1/m"
@@ -31,12 +31,14 @@ def _node_history(X, V, ns, lengths, joints, h_root, idx):
     Xs = np.ascontiguousarray(X[:, :ns], dtype=float)
     Vs = np.ascontiguousarray(V[:, :ns], dtype=float)
     z = np.zeros(ns)
-    _, _, Hdd, Es, Ap = evaluation_workspace(ne)
+    _, _, Hdd, Es, Ap = evaluation_workspace_py(ne)
     # the nodes of a chunk of states straight into arrays of the chunk (the root rates stay
     # zero), then the wanted nodes picked out of the whole chunk at once: per state only the call
     chunk = 256
     Hc = np.zeros((chunk, 3 * ne, 4, 3))
     Hdc = np.zeros((chunk, 3 * ne, 4, 3))
+    # the compiled entry (or the JIT kernel) chosen once: every call has the first one's types
+    forward_into = forward_into_py.pick(0, Xs[0], Vs[0], z, lengths, joints, h_root, Hc[0], Hdc[0], Hdd, Es, Ap)
     for k0 in range(0, nt, chunk):
         m = min(chunk, nt - k0)
         for k in range(m):

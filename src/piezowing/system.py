@@ -32,6 +32,7 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit, types
 
+from . import aot as _aot
 from .beam.kinematics import adjoint, forward, forward_into, inertial_forces
 from .beam.mass import fill_across_elements, strain_mass_twists_into
 
@@ -865,7 +866,7 @@ def residual(x, v, a, t, lf, sa):
     :func:`evaluate` itself: a compiled wrapper would re-optimize the whole kinematics again.)
     """
     e = np.empty(0)
-    return evaluate(x, v, a, float(t), float(lf), sa, np.empty((0, 0)), 0, 0.0, 0.0, 0.0, e, False, e, NO_WORKSPACE)
+    return evaluate_py(x, v, a, float(t), float(lf), sa, np.empty((0, 0)), 0, 0.0, 0.0, 0.0, e, False, e, NO_WORKSPACE)
 
 
 def powers(x, v, a, t, sa):
@@ -875,7 +876,7 @@ def powers(x, v, a, t, sa):
     """
     pw = np.zeros(7)
     x = np.ascontiguousarray(x, dtype=float)
-    evaluate(x, np.ascontiguousarray(v, dtype=float), np.ascontiguousarray(a, dtype=float), float(t), 1.0, sa,
+    evaluate_py(x, np.ascontiguousarray(v, dtype=float), np.ascontiguousarray(a, dtype=float), float(t), 1.0, sa,
              np.empty((0, 0)), -1, 0.0, 0.0, 0.0, np.empty(0), False, pw, NO_WORKSPACE)
     return tuple(float(p) for p in pw)
 
@@ -885,7 +886,7 @@ def tangent_fd_into(S, j1, x, v, a, t, lf, cx, cv, ca, xscale, sa, skip_ext):
 
     One-sided differences of the residual (see :func:`evaluate`).
     """
-    evaluate(x, v, a, float(t), float(lf), sa, S, int(j1), float(cx), float(cv), float(ca), xscale,
+    evaluate_py(x, v, a, float(t), float(lf), sa, S, int(j1), float(cx), float(cv), float(ca), xscale,
              bool(skip_ext), np.empty(0), NO_WORKSPACE)
 
 
@@ -942,3 +943,11 @@ def nodal_states(x, v, sa):
     H, Hd, _, _, _ = forward(x[:ns], v[:ns], np.zeros(ns), sa.lengths, sa.joints, sa.h_root)
     return H, Hd
 
+
+# Python-side entries: the ahead-of-time compiled kernels where built (piezowing.aot), else the JIT
+# kernels above (compiled callers call those directly)
+evaluate_py = _aot.entry("evaluate", evaluate)
+tangent_central_py = _aot.entry("tangent_central", tangent_central)
+nodal_states_py = _aot.entry("nodal_states", nodal_states)
+signal_py = _aot.entry("signal", signal)
+evaluation_workspace_py = _aot.entry("evaluation_workspace", evaluation_workspace)

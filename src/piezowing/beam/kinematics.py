@@ -19,6 +19,8 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from .. import aot as _aot
+
 from .expmap import (
     N_BASIS,
     element_basis,
@@ -348,3 +350,10 @@ def mass_matrix(J, lengths, mass_sec):
                             MJ[aa] += Ms[aa, bb] * Jm[bb]
                 Mff[:nc, :nc] += W[k, m] * (Jk.T @ MJ.reshape(12, nc))
     return Mff
+
+
+# Python-side entries: the ahead-of-time compiled kernels where built (piezowing.aot), else the JIT
+# kernels above
+forward_into_py = _aot.entry("forward_into", forward_into)
+jacobian_py = _aot.entry("jacobian", jacobian)
+mass_matrix_py = _aot.entry("mass_matrix", mass_matrix)

@@ -11,10 +11,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..system import (PORT_PRESCRIBED, SystemArrays, mass_columns, n_inflow, powers, residual, signal, sizes,
+from ..system import (PORT_PRESCRIBED, SystemArrays, mass_columns, n_inflow, powers, residual, signal_py, sizes,
                       step_mass_rows, tangent_fd_into)
 from .common import SolverError, block_scales, rate_atol, single_thread_blas
-from .genalpha import PREDICTORS, GeneralizedAlpha, NewtonSettings, StepControl, march, march_adaptive
+from .genalpha import PREDICTORS, GeneralizedAlpha, NewtonSettings, StepControl, march, march_adaptive_py
 
 STATUS_TEXT = {0: "complete", 1: "Newton iteration failed to converge", 2: "state became non-finite",
                3: "interrupted by user"}
@@ -72,7 +72,7 @@ def _initial_state(sa: SystemArrays, x0, v0, t0_s: float):
                          f"got {x.shape} and {v.shape}")
     for p in range(npo):
         if sa.port_kind[p] == PORT_PRESCRIBED:
-            v[ns + p] = signal(int(sa.port_sig[p]), t0_s, sa.sig_kind, sa.sig_par, sa.sig_t, sa.sig_v)
+            v[ns + p] = signal_py(int(sa.port_sig[p]), t0_s, sa.sig_kind, sa.sig_par, sa.sig_t, sa.sig_v)
     return x, v
 
 
@@ -214,7 +214,7 @@ def _simulate_adaptive(sa, x0, v0, t_end_s, integrator, newton, sc, t0_s, progre
             while t < t_end_s - 1e-14:
                 m = 2000
                 bt, bx, bv, ba, be = np.zeros(m), np.zeros((m, n)), np.zeros((m, n)), np.zeros((m, n)), np.zeros((m, 7))
-                status, k, t, i_out, h, nr, ni = march_adaptive(
+                status, k, t, i_out, h, nr, ni = march_adaptive_py(
                     x, v, a, at, t, h, t_end_s, am, af, beta, gamma, newton.rtol, newton.max_iter, newton.contraction,
                     newton.kappa, atol, xs, W, p_prev, sa, bt, bx, bv, ba, be, 0, blocks, sc.rtol, e_atol, sc.dt_min_s, sc.dt_max_s,
                     sc.safety, sc.shrink, sc.grow, m, newton.broyden)

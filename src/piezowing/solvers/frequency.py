@@ -13,8 +13,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..beam.kinematics import jacobian
-from ..system import mass_columns, PORT_PRESCRIBED, SystemArrays, residual, sizes, tangent_central
+from ..beam.kinematics import jacobian_py
+from ..system import mass_columns, PORT_PRESCRIBED, SystemArrays, residual, sizes, tangent_central_py
 from .common import block_scales, single_thread_blas
 
 
@@ -39,8 +39,8 @@ def linearize(sa: SystemArrays, x_eq: np.ndarray, v_eq: np.ndarray | None = None
     z = np.zeros(n)
     xs = block_scales(sa)
     with single_thread_blas():
-        K = tangent_central(x_eq, v, z, t, 1.0, 0, xs, sa)
-        C = tangent_central(x_eq, v, z, t, 1.0, 1, xs, sa)
+        K = tangent_central_py(x_eq, v, z, t, 1.0, 0, xs, sa)
+        C = tangent_central_py(x_eq, v, z, t, 1.0, 1, xs, sa)
         M = mass_columns(x_eq, v, t, sa)
     return M, C, K
 
@@ -79,7 +79,7 @@ def frequency_response(sa: SystemArrays, x_eq: np.ndarray, frequency_hz, directi
     b = base_influence(sa, x_eq, direction) if input_vector is None else np.asarray(input_vector, float)
     # prescribed-voltage rows act on V; open-ended coordinates (flux, charge) have no stiffness,
     # the algebra in omega handles them exactly
-    J = jacobian(x_eq[:ns], sa.lengths, sa.joints, sa.h_root)
+    J = jacobian_py(x_eq[:ns], sa.lengths, sa.joints, sa.h_root)
     tip = 3 * sa.lengths.shape[0] - 1 if tip_node is None else tip_node
     Jp = J[tip, 0]  # (3, ns)
     X = np.zeros((f.size, n), complex)

@@ -28,6 +28,8 @@ import numba
 import numpy as np
 from numba import njit, types
 
+from .. import aot as _aot
+
 from ..system import (evaluate, evaluate_energies, evaluate_function_type, evaluate_residual, evaluation_workspace,
                       step_mass_into)
 
@@ -929,6 +931,9 @@ def march(*args):
         raise TypeError(f"march takes {len(_MARCH_PARAMETERS)} arguments ({', '.join(_MARCH_PARAMETERS)}), "
                         f"got {len(args)}")
     key = tuple(numba.typeof(arg) for arg in args)
+    mod, sigs = _aot.loaded()
+    if mod is not None and sigs.get("march") == key:  # compiled ahead of time (piezowing.aot)
+        return mod.march(*args)
     kernel = _MARCH_KERNELS.get(key)
     if kernel is None:
         kernel = njit(_march_function_types(key) + key, cache=True, no_cfunc_wrapper=True)(_march)
@@ -1055,3 +1060,7 @@ def march_adaptive(x, v, a, at, t, h, t_stop, am, af, beta, gamma, rtol, max_ite
                         e_rtol > 0.0, ws, pw, S0, e0)
         h = max(dt_min, min(dt_max, h * fac))
     return 0, steps, t, i_out, h, n_rej, n_iter_total
+
+
+#: Python-side entry of the error-controlled loop: compiled ahead of time where built (piezowing.aot)
+march_adaptive_py = _aot.entry("march_adaptive", march_adaptive)

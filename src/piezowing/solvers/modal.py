@@ -12,8 +12,8 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.linalg as sla
 
-from ..beam.kinematics import jacobian, mass_matrix
-from ..system import SystemArrays, sizes, tangent_central
+from ..beam.kinematics import jacobian_py, mass_matrix_py
+from ..system import SystemArrays, sizes, tangent_central_py
 from .common import block_scales, single_thread_blas
 
 
@@ -39,13 +39,13 @@ def solve_modal(sa: SystemArrays, x_eq: np.ndarray, v_eq: np.ndarray | None = No
     v = np.zeros(n) if v_eq is None else np.asarray(v_eq, float).copy()
     v[:ns] = 0.0
     with single_thread_blas():
-        K = tangent_central(np.asarray(x_eq, float), v, np.zeros(n), t, 1.0, 0, block_scales(sa), sa)[:ns, :ns]
+        K = tangent_central_py(np.asarray(x_eq, float), v, np.zeros(n), t, 1.0, 0, block_scales(sa), sa)[:ns, :ns]
         K = 0.5 * (K + K.T)  # conservative loads: symmetric up to differencing error
         if circuit == "open":
             for p in range(npo):
                 K = K + np.outer(sa.port_B[p], sa.port_B[p]) / sa.port_Cp[p]
-        J = jacobian(np.asarray(x_eq[:ns], float), sa.lengths, sa.joints, sa.h_root)
-        M = mass_matrix(J, sa.lengths, sa.mass_sec)
+        J = jacobian_py(np.asarray(x_eq[:ns], float), sa.lengths, sa.joints, sa.h_root)
+        M = mass_matrix_py(J, sa.lengths, sa.mass_sec)
         M = 0.5 * (M + M.T)
         # M_FF in strain coordinates is badly conditioned on fine meshes (cond ~1e14 at 160
         # elements): when K is positive definite solve M phi = (1/omega^2) K phi for the largest

@@ -24,8 +24,8 @@ import numpy as np
 import scipy.linalg as sla
 from scipy.integrate import solve_ivp
 
-from ..beam.kinematics import jacobian, mass_matrix
-from ..system import SystemArrays, residual, sizes, tangent_central
+from ..beam.kinematics import jacobian_py, mass_matrix_py
+from ..system import SystemArrays, residual, sizes, tangent_central_py
 from .common import SolverError, block_scales, single_thread_blas
 
 __all__ = ["integrate_reference", "integrate_reference_coupled", "reference_acceleration"]
@@ -64,7 +64,7 @@ def reference_acceleration(sa: SystemArrays, x: np.ndarray, v: np.ndarray, t: fl
     x = np.ascontiguousarray(x, dtype=float)
     v = np.ascontiguousarray(v, dtype=float)
     r = residual(x, v, np.zeros(ns), float(t), 1.0, sa)
-    M = mass_matrix(jacobian(x, sa.lengths, sa.joints, sa.h_root), sa.lengths, sa.mass_sec)
+    M = mass_matrix_py(jacobian_py(x, sa.lengths, sa.joints, sa.h_root), sa.lengths, sa.mass_sec)
     return -sla.solve(M, r, assume_a="pos", check_finite=False)
 
 
@@ -157,7 +157,7 @@ def integrate_reference(sa: SystemArrays, x0: np.ndarray, v0: np.ndarray, t_end_
     zero = np.zeros(ns)
 
     def _mass(x):
-        M = mass_matrix(jacobian(x, sa.lengths, sa.joints, sa.h_root), sa.lengths, sa.mass_sec)
+        M = mass_matrix_py(jacobian_py(x, sa.lengths, sa.joints, sa.h_root), sa.lengths, sa.mass_sec)
         return sla.cho_factor(0.5 * (M + M.T), check_finite=False)
 
     def rhs(t, y):
@@ -172,8 +172,8 @@ def integrate_reference(sa: SystemArrays, x0: np.ndarray, v0: np.ndarray, t_end_
         v = np.ascontiguousarray(y[ns:])
         c = _mass(x)
         a = -sla.cho_solve(c, residual(x, v, zero, t, 1.0, sa), check_finite=False)
-        rx = tangent_central(x, v, a, t, 1.0, 0, xs, sa)
-        rv = tangent_central(x, v, a, t, 1.0, 1, xs, sa)
+        rx = tangent_central_py(x, v, a, t, 1.0, 0, xs, sa)
+        rv = tangent_central_py(x, v, a, t, 1.0, 1, xs, sa)
         Jf = np.zeros((2 * ns, 2 * ns))
         Jf[:ns, ns:] = np.eye(ns)
         Jf[ns:, :ns] = -sla.cho_solve(c, rx, check_finite=False)

@@ -1,0 +1,388 @@
+"""Ahead-of-time compiled kernels: the entry points Python calls, built once into an extension.
+
+Numba compiles a kernel the first time it is called and caches it on disk; the first run of a
+fresh installation therefore spends 35-55 s compiling (docs/performance.md, "Start-up").
+``piezowing compile`` (or :func:`build`) compiles the kernels that Python calls -- the
+evaluation (residual, tangent columns, energies), the fixed-step and error-controlled step
+loops, the kinematics the results and the modal solvers call -- with Numba's ahead-of-time
+compiler (``numba.pycc``) into one extension module. Later processes import it (~0.1 s) and
+compile nothing for these entries, whatever the state of Numba's cache.
+
+The module is built for this machine's CPU (as the JIT is) and stored beside Numba's cache,
+under a name keyed by a hash of the kernels' sources and of the Python, NumPy, Numba and CPU it
+was built for: an edit, an upgrade or another machine finds no module of its key and uses the
+JIT kernels, as before. ``PIEZOWING_AOT=0`` turns the module off; ``PIEZOWING_AOT_DIR``
+chooses its directory.
+
+Each entry (:class:`Entry`) checks its arguments' types against the exported signature before
+calling the compiled code, which (unlike a JIT dispatcher) would read wrongly typed arrays as
+they lie in memory; arguments of other types go to the JIT kernel. The compiled code is the
+same Numba code as the JIT's, called directly rather than through the step loop's function
+pointers, so results agree with the JIT path to rounding (``tests/test_aot.py``).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import importlib.machinery
+import importlib.util
+import os
+import pickle
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+#: the name of the extension module (before its key)
+MODULE_PREFIX = "_piezowing_kernels_"
+#: the built-in case whose model arrays type the exported signatures (every model has the
+#: same array types: the compiled kernels are typed by the model's structure, not its sizes)
+TYPING_CASE = "seed_wing_tip_sine"
+
+
+def enabled() -> bool:
+    """Whether compiled entries may be used (``PIEZOWING_AOT`` is not "0")."""
+    return os.environ.get("PIEZOWING_AOT", "1") != "0"
+
+
+def directory() -> Path:
+    """Where the extension module is stored (``PIEZOWING_AOT_DIR``, else the user cache)."""
+    if "PIEZOWING_AOT_DIR" in os.environ:
+        return Path(os.environ["PIEZOWING_AOT_DIR"])
+    base = Path(os.environ.get("XDG_CACHE_HOME", Path.home() / ".cache"))
+    return base / "piezowing" / "aot"
+
+
+def key() -> str:
+    """Hash of the kernels' sources and of the Python, NumPy, Numba and CPU they are built for."""
+    import llvmlite.binding as ll
+    import numba
+
+    from . import _SOURCE_HASH
+
+    h = hashlib.sha1()
+    h.update(_SOURCE_HASH.encode())
+    h.update(f"{sys.version}|{np.__version__}|{numba.__version__}|{numba.config.OPT}".encode())
+    h.update(ll.get_host_cpu_name().encode())
+    h.update(ll.get_host_cpu_features().flatten().encode())
+    return h.hexdigest()[:16]
+
+
+def module_path() -> Path:
+    """The extension module this installation would load (it may not exist)."""
+    suffix = importlib.machinery.EXTENSION_SUFFIXES[0]
+    return directory() / f"{MODULE_PREFIX}{key()}{suffix}"
+
+
+# ---------------------------------------------------------------------------------------------
+# exported signatures
+
+def _types(sa_type):
+    """Numba types of the exported entries: name -> signature (for a model of type ``sa_type``)."""
+    from numba import types
+
+    from .solvers.genalpha import _MARCH_PARAMETERS
+
+    f8, i8, b1 = types.float64, types.int64, types.boolean
+    v1, m2 = types.float64[::1], types.float64[:, ::1]
+    a3, a4 = types.float64[:, :, ::1], types.float64[:, :, :, ::1]
+    iv = types.int64[::1]
+    ws = types.Tuple((a3,) * 3 + (a4,) * 2)
+    # the step loop's arguments by name (floats, counts, vectors, matrices; see _march)
+    kinds = {"f": f8, "i": i8, "v": v1, "m": m2, "iv": iv, "b": b1, "sa": sa_type}
+    march_kinds = dict.fromkeys("t h am af beta gamma rtol contraction kappa theta blend".split(), "f")
+    march_kinds.update(dict.fromkeys("n_steps out_every max_iter refresh_after mass_after i_out predictor".split(), "i"))
+    march_kinds.update(dict.fromkeys("x v a at atol xscale W p_prev out_t a_hist".split(), "v"))
+    march_kinds.update(dict.fromkeys("S Di BDi DiC Zref Mref out_x out_v out_a out_e".split(), "m"))
+    march_kinds.update(flags="iv", block_start="iv", energy="b", sa="sa")
+    march = types.Tuple((i8, i8, f8, i8, i8, i8))(*(kinds[march_kinds[p]] for p in _MARCH_PARAMETERS))
+    adaptive = types.Tuple((i8, i8, f8, i8, f8, i8, i8))(
+        v1, v1, v1, v1, f8, f8, f8, f8, f8, f8, f8, f8, i8, f8, f8, v1, v1,  # x .. xscale
+        v1, v1, sa_type, v1, m2, m2, m2, m2, i8, iv, f8, v1,  # W .. e_atol
+        f8, f8, f8, f8, f8, i8, b1)  # dt_min .. broyden
+    return {
+        "evaluate": v1(v1, v1, v1, f8, f8, sa_type, m2, i8, f8, f8, f8, v1, b1, v1, ws),
+        "march": march,
+        "march_adaptive": adaptive,
+        "tangent_central": m2(v1, v1, v1, f8, f8, i8, v1, sa_type),
+        "nodal_states": types.UniTuple(a3, 2)(v1, v1, sa_type),
+        "evaluation_workspace": ws(i8),
+        "signal": f8(i8, f8, iv, m2, v1, v1),
+        "forward_into": types.none(i8, v1, v1, v1, v1, a3, m2, a3, a3, a3, a4, a4),
+        "jacobian": a4(v1, v1, a3, m2),
+        "mass_matrix": m2(a4, v1, a3),
+    }
+
+
+def _python_functions():
+    """The Python functions compiled for each entry (those of the JIT kernels; the step loop
+    with its three callees bound directly instead of through function pointers)."""
+    from numba import njit
+
+    from . import system
+    from .beam import kinematics
+    from .solvers import genalpha
+
+    params = genalpha._MARCH_PARAMETERS
+    direct = njit(genalpha._march)  # typed by its arguments: the callees are called directly
+    src = (f"def march({', '.join(params)}):\n"
+           f"    return _direct(evaluate, step_mass_into, schur_parts, {', '.join(params)})\n")
+    scope = {"_direct": direct, "evaluate": system.evaluate, "step_mass_into": system.step_mass_into,
+             "schur_parts": genalpha.schur_parts}
+    exec(src, scope)  # a function of the loop's own arguments: pycc exports fixed parameter lists
+    return {
+        "evaluate": system.evaluate.py_func,
+        "march": scope["march"],
+        "march_adaptive": genalpha.march_adaptive.py_func,
+        "tangent_central": system.tangent_central.py_func,
+        "nodal_states": system.nodal_states.py_func,
+        "evaluation_workspace": system.evaluation_workspace.py_func,
+        "signal": system.signal.py_func,
+        "forward_into": kinematics.forward_into.py_func,
+        "jacobian": kinematics.jacobian.py_func,
+        "mass_matrix": kinematics.mass_matrix.py_func,
+    }
+
+
+def build(force: bool = False, verbose: bool = False) -> tuple[Path, float]:
+    """Compile the entries into the extension module (see the module docstring).
+
+    Returns the module's path and the seconds spent (0 when it exists already and not ``force``).
+    Needs a C compiler (Numba's pycc links the module with the platform's compiler).
+    """
+    import warnings
+
+    import numba
+    from numba.core.errors import NumbaExperimentalFeatureWarning
+    from numba.pycc import CC
+
+    from .build import build_model
+    from .case import load_case
+
+    target = module_path()
+    if target.exists() and not force:
+        return target, 0.0
+    t0 = time.perf_counter()
+    sa_type = numba.typeof(build_model(load_case(TYPING_CASE)).arrays)
+    sigs = _types(sa_type)
+    funcs = _python_functions()
+    name = target.name.split(".")[0]
+    target.parent.mkdir(parents=True, exist_ok=True)
+    with tempfile.TemporaryDirectory(dir=target.parent) as tmp:
+        cc = CC(name)
+        cc.output_dir = tmp
+        cc.target_cpu = "host"  # as the JIT: the key names the CPU
+        cc.verbose = verbose
+        for entry, sig in sigs.items():
+            cc.export(entry, sig)(funcs[entry])
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", NumbaExperimentalFeatureWarning)
+            cc.compile()
+        built = next(Path(tmp).glob(name + "*"))
+        with open(Path(tmp) / (name + ".sigs.pkl"), "wb") as f:
+            pickle.dump({k: tuple(s.args) for k, s in sigs.items()}, f)
+        # signatures first, then the module under its final name (a reader sees both or neither)
+        os.replace(Path(tmp) / (name + ".sigs.pkl"), target.parent / (name + ".sigs.pkl"))
+        os.replace(built, target)
+    reset()
+    return target, time.perf_counter() - t0
+
+
+def remove_stale() -> int:
+    """Delete modules of other keys from :func:`directory` (returns how many)."""
+    d = directory()
+    keep = module_path().name.split(".")[0]
+    n = 0
+    if d.is_dir():
+        for p in d.glob(MODULE_PREFIX + "*"):
+            if not p.name.startswith(keep):
+                try:
+                    p.unlink()
+                    n += 1
+                except OSError:
+                    pass
+    return n
+
+
+# ---------------------------------------------------------------------------------------------
+# loading and calling
+
+_STATE: dict = {}
+
+
+def loaded():
+    """(module, signatures) of the compiled kernels, or (None, None) where there is none."""
+    if "module" in _STATE:
+        return _STATE["module"], _STATE["sigs"]
+    mod = sigs = None
+    if enabled():
+        try:
+            path = module_path()
+            sig_path = path.parent / (path.name.split(".")[0] + ".sigs.pkl")
+            if path.exists() and sig_path.exists():
+                with open(sig_path, "rb") as f:
+                    sigs = pickle.load(f)
+                spec = importlib.util.spec_from_file_location(path.name.split(".")[0], path)
+                mod = importlib.util.module_from_spec(spec)
+                spec.loader.exec_module(mod)
+        except Exception:  # noqa: BLE001 - an unusable module means the JIT kernels, as without one
+            mod = sigs = None
+    _STATE["module"], _STATE["sigs"] = mod, sigs
+    return mod, sigs
+
+
+def _checker(arg_types):
+    """A function telling whether Python values have exactly the Numba types ``arg_types``
+    (C-contiguous writeable arrays of the dtype and rank, Python/NumPy scalars, the model)."""
+    from numba import types
+
+    checks = []
+    for t in arg_types:
+        if isinstance(t, types.Array):
+            checks.append(("a", np.dtype(str(t.dtype)), t.ndim))
+        elif isinstance(t, types.BaseNamedTuple):
+            checks.append(("nt", t))
+        elif isinstance(t, types.BaseTuple):
+            checks.append(("t", [(np.dtype(str(e.dtype)), e.ndim) for e in t.types]))
+        elif t == types.boolean:
+            checks.append(("b",))
+        elif isinstance(t, types.Integer):
+            checks.append(("i",))
+        elif isinstance(t, types.Float):
+            checks.append(("f",))
+        else:  # pragma: no cover - no other argument types are exported
+            raise TypeError(f"no check for argument type {t}")
+    seen: dict = {}
+
+    def _array(x, dt, nd):
+        return (type(x) is np.ndarray and x.dtype == dt and x.ndim == nd and x.flags.c_contiguous
+                and x.flags.writeable)
+
+    def check(args):
+        if len(args) != len(checks):
+            return False
+        for x, c in zip(args, checks):
+            k = c[0]
+            if k == "a":
+                if not _array(x, c[1], c[2]):
+                    return False
+            elif k == "f":
+                if not isinstance(x, (float, np.floating)):
+                    return False
+            elif k == "i":
+                if not isinstance(x, (int, np.integer)) or isinstance(x, (bool, np.bool_)):
+                    return False
+            elif k == "b":
+                if not isinstance(x, (bool, np.bool_)):
+                    return False
+            elif k == "t":
+                if type(x) is not tuple or len(x) != len(c[1]):
+                    return False
+                for xe, (dt, nd) in zip(x, c[1]):
+                    if not _array(xe, dt, nd):
+                        return False
+            else:  # the model's arrays: typed once per object
+                hit = seen.get(id(x))
+                if hit is None or hit[0] is not x:
+                    import numba
+                    try:
+                        ok = numba.typeof(x) == c[1]
+                    except Exception:  # noqa: BLE001 - untypeable: not the exported type
+                        ok = False
+                    if len(seen) > 64:
+                        seen.clear()
+                    hit = seen[id(x)] = (x, ok)
+                if not hit[1]:
+                    return False
+        return True
+
+    return check
+
+
+class Entry:
+    """A kernel called from Python: the compiled entry where there is one and the arguments
+    have its types, else the JIT kernel ``jit``. ``calls`` counts the calls that went to the
+    compiled entry and ``fallbacks`` those that went to the JIT with a compiled entry present."""
+
+    __slots__ = ("name", "jit", "_fn", "_check", "calls", "fallbacks")
+
+    def __init__(self, name: str, jit):
+        self.name = name
+        self.jit = jit
+        self._fn = None
+        self._check = None
+        self.calls = 0
+        self.fallbacks = 0
+
+    def _resolve(self):
+        mod, sigs = loaded()
+        fn = getattr(mod, self.name, None) if mod is not None else None
+        if fn is None or self.name not in sigs:
+            self._fn = False
+        else:
+            self._check = _checker(sigs[self.name])
+            self._fn = fn
+        return self._fn
+
+    def reset(self) -> None:
+        """Forget the resolved module (after :func:`build` or a change of ``PIEZOWING_AOT``)."""
+        self._fn = None
+        self._check = None
+
+    @property
+    def compiled(self) -> bool:
+        """Whether a compiled entry is available."""
+        fn = self._fn if self._fn is not None else self._resolve()
+        return fn is not False
+
+    def pick(self, *args):
+        """The function a call with ``args`` would run (the compiled entry or the JIT kernel),
+        for loops whose calls all have the types of ``args``."""
+        fn = self._fn if self._fn is not None else self._resolve()
+        if fn is not False and self._check(args):
+            return fn
+        return self.jit
+
+    def __call__(self, *args):
+        fn = self._fn
+        if fn is None:
+            fn = self._resolve()
+        if fn is not False:
+            if self._check(args):
+                self.calls += 1
+                return fn(*args)
+            self.fallbacks += 1
+        return self.jit(*args)
+
+
+#: every entry, by name (filled by the modules that define the kernels)
+ENTRIES: dict[str, Entry] = {}
+
+
+def entry(name: str, jit) -> Entry:
+    """The :class:`Entry` for kernel ``name`` (one per name)."""
+    e = ENTRIES.get(name)
+    if e is None:
+        e = ENTRIES[name] = Entry(name, jit)
+    return e
+
+
+def reset() -> None:
+    """Forget the loaded module in every entry (after :func:`build`, or to honour a changed
+    ``PIEZOWING_AOT`` in this process)."""
+    _STATE.clear()
+    for e in ENTRIES.values():
+        e.reset()
+
+
+def _main(argv=None) -> int:  # pragma: no cover - exercised through the CLI
+    force = "--force" in (argv or sys.argv[1:])
+    path, secs = build(force=force)
+    print(f"{path} ({'built in %.1f s' % secs if secs else 'present'})")
+    return 0
+
+
+if __name__ == "__main__":  # pragma: no cover
+    raise SystemExit(_main())
