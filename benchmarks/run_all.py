@@ -7,7 +7,9 @@ Columns: case, steps, wall time, time per step, time per simulated second, peak 
 this process so far), and the speed-up over the solve_ivp (BDF) reference path run on the same
 model over a short window at matched accuracy (generalized-alpha's step refined until its error
 is at most BDF's), with the errors against a fine-step generalized-alpha solution.
-Start-up is measured in subprocesses: with an empty Numba cache (fresh) and with the cache warm.
+Start-up is measured in subprocesses: with an empty Numba cache (fresh; with the ahead-of-time
+module of 'piezowing compile' where it is built, and with the JIT alone) and with the cache warm;
+the ahead-of-time build itself is timed from nothing.
 """
 
 from __future__ import annotations
@@ -44,17 +46,32 @@ def tip_z(sa, x):
     return float(nodal_states(x, np.zeros_like(x), sa)[0][-1, 0, 2])
 
 
-def startup(fresh: bool) -> float:
+def startup(fresh: bool, aot: bool = True) -> float:
+    """Seconds from interpreter start-up to the end of a 10 ms run of the default case, in a new
+    process: ``fresh`` with an empty Numba cache; ``aot`` with the ahead-of-time module (if it is
+    built; PIEZOWING_AOT=0 otherwise)."""
     code = ("import time; t=time.perf_counter(); import piezowing as pw; "
             "c=pw.load_case('seed_wing_tip_sine'); "
             "c=c.model_copy(update={'analysis': c.analysis.model_copy(update={'t_end_s': 0.01})}); "
             "pw.run(c); print(time.perf_counter()-t)")
     env = dict(os.environ)
+    env["PIEZOWING_AOT"] = "1" if aot else "0"
     with tempfile.TemporaryDirectory() as d:
         if fresh:
             env["NUMBA_CACHE_DIR"] = d
         out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True)
     return float(out.stdout.strip().splitlines()[-1])
+
+
+def aot_build_seconds() -> float:
+    """Seconds of ``piezowing compile`` from nothing: an empty module directory and an empty
+    Numba cache (the callees are compiled too), in a new process."""
+    with tempfile.TemporaryDirectory() as d:
+        env = dict(os.environ, PIEZOWING_AOT_DIR=str(Path(d) / "aot"), NUMBA_CACHE_DIR=str(Path(d) / "numba"))
+        t = time.perf_counter()
+        subprocess.run([sys.executable, "-m", "piezowing.cli", "compile"], env=env, capture_output=True, text=True,
+                       check=True)
+        return time.perf_counter() - t
 
 
 def _warm_worker():
@@ -167,7 +184,15 @@ def main():
     rows = []
     out = {"quick": q}
     if not args.no_startup:
+        from piezowing import aot
+
+        out["aot_module"] = aot.module_path().exists()
+        out["aot_build_s"] = aot_build_seconds() if not q else None
+        if not out["aot_module"]:
+            print("note: no ahead-of-time module (run 'piezowing compile'); start-up measured without it",
+                  file=sys.stderr)
         out["startup_fresh_s"] = startup(True) if not q else None
+        out["startup_fresh_jit_s"] = startup(True, aot=False) if not q else None
         startup(False)  # fills the cache of this source version if it is not there yet
         out["startup_cached_s"] = startup(False)
     # 1. limit cycle with harvesting (72.5 m/s = 55/52 x the model's flutter speed)
@@ -257,7 +282,9 @@ def main():
     # print
     if out.get("startup_cached_s") is not None:
         fresh = out.get("startup_fresh_s")
-        print(f"start-up: fresh {fresh:.1f} s, cached {out['startup_cached_s']:.1f} s" if fresh else
+        print(f"start-up: fresh {fresh:.1f} s ({'with' if out['aot_module'] else 'without'} the ahead-of-time module; "
+              f"{out['startup_fresh_jit_s']:.1f} s with the JIT alone), cached {out['startup_cached_s']:.1f} s; "
+              f"'piezowing compile' from nothing {out['aot_build_s']:.1f} s" if fresh else
               f"start-up: cached {out['startup_cached_s']:.1f} s")
     hdr = f"{'case':45s} {'steps':>8s} {'wall s':>8s} {'us/step':>9s} {'s/sim s':>8s} {'RSS MB':>7s} {'speed-up':>9s}"
     print(hdr)

@@ -7,6 +7,7 @@ empty kernel cache (a cached run does not show which specializations its callers
 against) and lists every kernel with more than one compiled signature. It also checks that the
 fixed-step loop's compiled module defines none of the kernels it calls through pointers
 (genalpha.march: the evaluation, the analytic mass, the Schur blocks, the kinematics).
+The ahead-of-time module (piezowing.aot) is turned off: this is the JIT path.
 """
 
 import os
@@ -48,7 +49,7 @@ print("LOOPS", len(loops))
 
 def test_one_specialization_per_kernel_on_the_simulation_path():
     with tempfile.TemporaryDirectory() as d:
-        env = dict(os.environ, NUMBA_CACHE_DIR=d)
+        env = dict(os.environ, NUMBA_CACHE_DIR=d, PIEZOWING_AOT="0")  # the JIT path (piezowing.aot off)
         out = subprocess.run([sys.executable, "-c", "import sys\n" + CODE], env=env, capture_output=True,
                              text=True, timeout=900)
     assert out.returncode == 0, out.stderr[-3000:]

@@ -19,7 +19,7 @@ def test_readme_starts_with_install_and_test_commands():
     first = re.search(r"```(\w*)\n(.*?)```", README.read_text(), flags=re.S)
     assert first.group(1) == "bash"
     assert first.group(2).splitlines()[:2] == [
-        'pip install -e ".[test]" && piezowing run seed_wing_tip_sine -o seed_wing_tip_sine.nc',
+        'pip install -e ".[test]" && piezowing compile && piezowing run seed_wing_tip_sine -o seed_wing_tip_sine.nc',
         "python -m pytest -q",
     ]
 

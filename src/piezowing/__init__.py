@@ -39,13 +39,13 @@ def _numba_cache_dir() -> None:
             continue
         h.update(p.relative_to(root).as_posix().encode())
         h.update(src)
-    h.update(f"opt={opt}".encode())
     global _SOURCE_HASH
     _SOURCE_HASH = h.hexdigest()
     if "NUMBA_CACHE_DIR" in os.environ:
         return
+    h.update(f"opt={opt}".encode())
     base = Path(os.environ.get("XDG_CACHE_HOME", Path.home() / ".cache"))
-    path = base / "piezowing" / "numba" / _SOURCE_HASH[:16]
+    path = base / "piezowing" / "numba" / h.hexdigest()[:16]
     os.environ["NUMBA_CACHE_DIR"] = str(path)
     if "numba" in sys.modules:  # numba already configured: point it there directly
         sys.modules["numba"].config.CACHE_DIR = str(path)

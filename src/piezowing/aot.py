@@ -56,7 +56,8 @@ def directory() -> Path:
 
 
 def key() -> str:
-    """Hash of the kernels' sources and of the Python, NumPy, Numba and CPU they are built for."""
+    """Hash of the kernels' sources and of the Python, NumPy, Numba and CPU they are built for
+    (not of Numba's optimization level: the module's code is its own, whatever the JIT's level)."""
     import llvmlite.binding as ll
     import numba
 
@@ -64,7 +65,7 @@ def key() -> str:
 
     h = hashlib.sha1()
     h.update(_SOURCE_HASH.encode())
-    h.update(f"{sys.version}|{np.__version__}|{numba.__version__}|{numba.config.OPT}".encode())
+    h.update(f"{sys.version}|{np.__version__}|{numba.__version__}".encode())
     h.update(ll.get_host_cpu_name().encode())
     h.update(ll.get_host_cpu_features().flatten().encode())
     return h.hexdigest()[:16]
@@ -155,8 +156,11 @@ def build(force: bool = False, verbose: bool = False) -> tuple[Path, float]:
     import warnings
 
     import numba
-    from numba.core.errors import NumbaExperimentalFeatureWarning
-    from numba.pycc import CC
+    from numba.core.errors import NumbaExperimentalFeatureWarning, NumbaPendingDeprecationWarning
+
+    with warnings.catch_warnings():  # pycc is "pending deprecation" since Numba 0.57, still shipped
+        warnings.simplefilter("ignore", NumbaPendingDeprecationWarning)
+        from numba.pycc import CC
 
     from .build import build_model
     from .case import load_case

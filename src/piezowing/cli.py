@@ -403,6 +403,36 @@ def reproduce(study: Optional[str] = typer.Argument(None, help="one study name (
     typer.echo(str(path))
 
 
+@app.command("compile")
+@_doc
+def compile_kernels(force: bool = typer.Option(False, "--force", help="rebuild even if a module of this key exists"),
+                    check: bool = typer.Option(False, "--check", help="only say whether the module exists (exit 1 if not)")):
+    """Compile the kernels ahead of time (once per installation; ~1.5 min on 2 cores).
+
+    Later processes load the compiled module (~0.1 s) instead of compiling the kernels on their
+    first run (35-55 s with an empty Numba cache). The module is keyed by the kernels' sources
+    and the Python, NumPy, Numba and CPU it is built for, and stored beside Numba's cache
+    (PIEZOWING_AOT_DIR chooses another directory; PIEZOWING_AOT=0 turns it off). Needs a C
+    compiler. Modules of other keys (older sources) are removed.
+    """
+    from . import aot
+
+    path = aot.module_path()
+    if check:
+        typer.echo(f"{path}: {'present' if path.exists() else 'absent'}")
+        raise typer.Exit(0 if path.exists() else EXIT_FAILED)
+    typer.echo(f"compiling the kernels into {path} ...")
+    try:
+        path, secs = aot.build(force=force)
+    except Exception as err:  # noqa: BLE001 - a compiler or linker failure: the JIT still works
+        typer.echo(f"error: ahead-of-time compile failed ({type(err).__name__}: {err}); "
+                   "the kernels will be compiled on first use instead", err=True)
+        raise typer.Exit(EXIT_FAILED)
+    removed = aot.remove_stale()
+    typer.echo(f"{'built in %.1f s' % secs if secs else 'already built'}"
+               + (f"; removed {removed} stale module file(s)" if removed else ""))
+
+
 @app.command()
 @_doc
 def schema():

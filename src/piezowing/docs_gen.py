@@ -181,6 +181,7 @@ xarray Dataset to netCDF. This guide lists the commands and then every field of 
 | `piezowing rms RESULT.nc --var voltage --from T0 --to T1` | RMS per port over a window |
 | `piezowing reproduce [STUDY] -o DIR [--fast]` | rerun the paper-reproduction studies, write a report |
 | `piezowing schema` | JSON Schema of the case file |
+| `piezowing compile [--force] [--check]` | compile the kernels ahead of time, once per installation (later processes compile nothing; see README) |
 
 Exit codes: 0 done, 2 bad input (case file or arguments), 1 failed or incomplete solve.
 Every command has `--help`.

@@ -932,8 +932,11 @@ def march(*args):
                         f"got {len(args)}")
     key = tuple(numba.typeof(arg) for arg in args)
     mod, sigs = _aot.loaded()
-    if mod is not None and sigs.get("march") == key:  # compiled ahead of time (piezowing.aot)
-        return mod.march(*args)
+    if mod is not None:
+        if sigs.get("march") == key:  # compiled ahead of time (piezowing.aot)
+            _MARCH_ENTRY.calls += 1
+            return mod.march(*args)
+        _MARCH_ENTRY.fallbacks += 1
     kernel = _MARCH_KERNELS.get(key)
     if kernel is None:
         kernel = njit(_march_function_types(key) + key, cache=True, no_cfunc_wrapper=True)(_march)
@@ -1062,5 +1065,7 @@ def march_adaptive(x, v, a, at, t, h, t_stop, am, af, beta, gamma, rtol, max_ite
     return 0, steps, t, i_out, h, n_rej, n_iter_total
 
 
+#: the fixed-step loop's counts of compiled and JIT calls (march checks the types itself)
+_MARCH_ENTRY = _aot.entry("march", None)
 #: Python-side entry of the error-controlled loop: compiled ahead of time where built (piezowing.aot)
 march_adaptive_py = _aot.entry("march_adaptive", march_adaptive)
