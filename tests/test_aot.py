@@ -208,3 +208,18 @@ def test_cli_check(built):
 
     res = CliRunner().invoke(app, ["compile", "--check"])
     assert res.exit_code == 0 and "present" in res.output
+
+
+def test_every_builtin_case_has_the_exported_model_type(built):
+    """The signatures are typed on one case's model; every built-in case must build arrays of
+    the same Numba type, or its runs would silently take the JIT path."""
+    import numba
+
+    from piezowing.case import builtin_cases, load_case
+
+    _, sigs = aot.loaded()
+    sa_type = sigs["evaluate"][5]
+    names = list(builtin_cases())
+    assert len(names) > 5
+    for name in names:
+        assert numba.typeof(build_model(load_case(name)).arrays) == sa_type, name
