@@ -223,3 +223,19 @@ def test_every_builtin_case_has_the_exported_model_type(built):
     assert len(names) > 5
     for name in names:
         assert numba.typeof(build_model(load_case(name)).arrays) == sa_type, name
+
+
+def test_an_unloadable_module_warns_and_falls_back(built, tmp_path, monkeypatch):
+    """A damaged module (here: a file that is no extension) gives a warning naming it and the
+    JIT kernels, not an error."""
+    path = aot.module_path()
+    target = tmp_path / path.name
+    target.write_bytes(b"not a shared object")
+    aot._signatures_path(target).write_bytes(aot._signatures_path(path).read_bytes())
+    with monkeypatch.context() as m:
+        m.setenv("PIEZOWING_AOT_DIR", str(tmp_path))
+        aot.reset()
+        with pytest.warns(RuntimeWarning, match="could not be loaded"):
+            assert aot.loaded() == (None, None)
+    aot.reset()
+    assert aot.loaded()[0] is not None

@@ -71,6 +71,11 @@ def key() -> str:
     return h.hexdigest()[:16]
 
 
+def _signatures_path(module: Path) -> Path:
+    """The exported signatures stored beside ``module`` (a pickle of Numba types)."""
+    return module.parent / (module.name.split(".")[0] + ".sigs.pkl")
+
+
 def module_path() -> Path:
     """The extension module this installation would load (it may not exist)."""
     suffix = importlib.machinery.EXTENSION_SUFFIXES[0]
@@ -166,7 +171,7 @@ def build(force: bool = False, verbose: bool = False) -> tuple[Path, float]:
     from .case import load_case
 
     target = module_path()
-    if target.exists() and not force:
+    if target.exists() and _signatures_path(target).exists() and not force:
         return target, 0.0
     t0 = time.perf_counter()
     sa_type = numba.typeof(build_model(load_case(TYPING_CASE)).arrays)
@@ -188,7 +193,7 @@ def build(force: bool = False, verbose: bool = False) -> tuple[Path, float]:
         with open(Path(tmp) / (name + ".sigs.pkl"), "wb") as f:
             pickle.dump({k: tuple(s.args) for k, s in sigs.items()}, f)
         # signatures first, then the module under its final name (a reader sees both or neither)
-        os.replace(Path(tmp) / (name + ".sigs.pkl"), target.parent / (name + ".sigs.pkl"))
+        os.replace(Path(tmp) / (name + ".sigs.pkl"), _signatures_path(target))
         os.replace(built, target)
     reset()
     return target, time.perf_counter() - t0
@@ -222,17 +227,22 @@ def loaded():
         return _STATE["module"], _STATE["sigs"]
     mod = sigs = None
     if enabled():
-        try:
-            path = module_path()
-            sig_path = path.parent / (path.name.split(".")[0] + ".sigs.pkl")
-            if path.exists() and sig_path.exists():
+        path = module_path()
+        sig_path = _signatures_path(path)
+        if path.exists() and sig_path.exists():
+            try:
                 with open(sig_path, "rb") as f:
                     sigs = pickle.load(f)
                 spec = importlib.util.spec_from_file_location(path.name.split(".")[0], path)
                 mod = importlib.util.module_from_spec(spec)
                 spec.loader.exec_module(mod)
-        except Exception:  # noqa: BLE001 - an unusable module means the JIT kernels, as without one
-            mod = sigs = None
+            except Exception as err:  # noqa: BLE001 - an unusable module means the JIT kernels
+                import warnings
+
+                warnings.warn(f"piezowing: the ahead-of-time module {path} could not be loaded "
+                              f"({type(err).__name__}: {err}); the kernels are compiled on first use "
+                              "instead ('piezowing compile --force' rebuilds it)", RuntimeWarning, stacklevel=2)
+                mod = sigs = None
     _STATE["module"], _STATE["sigs"] = mod, sigs
     return mod, sigs
 
