@@ -1,6 +1,6 @@
 """Ahead-of-time compiled entries (piezowing.aot) against the JIT kernels they stand in for.
 
-The compiled module is built if it is absent (~1.5 min on 2 cores; CI builds it before the tests
+The compiled module is built if it is absent (1-2 min on 2 cores; CI builds it before the tests
 with ``piezowing compile``). The entries run the same Numba code as the JIT kernels, the step
 loop calling its callees directly rather than through pointers, so results agree to rounding.
 """

@@ -407,7 +407,7 @@ def reproduce(study: Optional[str] = typer.Argument(None, help="one study name (
 @_doc
 def compile_kernels(force: bool = typer.Option(False, "--force", help="rebuild even if a module of this key exists"),
                     check: bool = typer.Option(False, "--check", help="only say whether the module exists (exit 1 if not)")):
-    """Compile the kernels ahead of time (once per installation; ~1.5 min on 2 cores).
+    """Compile the kernels ahead of time (once per installation; 1-2 min on 2 cores).
 
     Later processes load the compiled module (~0.1 s) instead of compiling the kernels on their
     first run (35-55 s with an empty Numba cache). The module is keyed by the kernels' sources
