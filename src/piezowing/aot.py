@@ -90,12 +90,13 @@ def _types(sa_type):
     from numba import types
 
     from .solvers.genalpha import _MARCH_PARAMETERS
+    from .system import WORKSPACE_TYPE as ws
+    from .system import evaluate_signature
 
     f8, i8, b1 = types.float64, types.int64, types.boolean
     v1, m2 = types.float64[::1], types.float64[:, ::1]
     a3, a4 = types.float64[:, :, ::1], types.float64[:, :, :, ::1]
     iv = types.int64[::1]
-    ws = types.Tuple((a3,) * 3 + (a4,) * 2)
     # the step loop's arguments by name (floats, counts, vectors, matrices; see _march)
     kinds = {"f": f8, "i": i8, "v": v1, "m": m2, "iv": iv, "b": b1, "sa": sa_type}
     march_kinds = dict.fromkeys("t h am af beta gamma rtol contraction kappa theta blend".split(), "f")
@@ -109,7 +110,7 @@ def _types(sa_type):
         v1, v1, sa_type, v1, m2, m2, m2, m2, i8, iv, f8, v1,  # W .. e_atol
         f8, f8, f8, f8, f8, i8, b1)  # dt_min .. broyden
     return {
-        "evaluate": v1(v1, v1, v1, f8, f8, sa_type, m2, i8, f8, f8, f8, v1, b1, v1, ws),
+        "evaluate": evaluate_signature(sa_type),
         "march": march,
         "march_adaptive": adaptive,
         "tangent_central": m2(v1, v1, v1, f8, f8, i8, v1, sa_type),
@@ -340,6 +341,10 @@ class Entry:
             self._fn = fn
         return self._fn
 
+    def _resolved(self):
+        """The compiled function, or False where there is none."""
+        return self._fn if self._fn is not None else self._resolve()
+
     def reset(self) -> None:
         """Forget the resolved module (after :func:`build` or a change of ``PIEZOWING_AOT``)."""
         self._fn = None
@@ -348,21 +353,18 @@ class Entry:
     @property
     def compiled(self) -> bool:
         """Whether a compiled entry is available."""
-        fn = self._fn if self._fn is not None else self._resolve()
-        return fn is not False
+        return self._resolved() is not False
 
     def pick(self, *args):
         """The function a call with ``args`` would run (the compiled entry or the JIT kernel),
         for loops whose calls all have the types of ``args``."""
-        fn = self._fn if self._fn is not None else self._resolve()
+        fn = self._resolved()
         if fn is not False and self._check(args):
             return fn
         return self.jit
 
     def __call__(self, *args):
-        fn = self._fn
-        if fn is None:
-            fn = self._resolve()
+        fn = self._resolved()
         if fn is not False:
             if self._check(args):
                 self.calls += 1
@@ -389,14 +391,3 @@ def reset() -> None:
     _STATE.clear()
     for e in ENTRIES.values():
         e.reset()
-
-
-def _main(argv=None) -> int:  # pragma: no cover - exercised through the CLI
-    force = "--force" in (argv or sys.argv[1:])
-    path, secs = build(force=force)
-    print(f"{path} ({'built in %.1f s' % secs if secs else 'present'})")
-    return 0
-
-
-if __name__ == "__main__":  # pragma: no cover
-    raise SystemExit(_main())

@@ -847,16 +847,25 @@ def evaluate_energies(ev, x, v, a, t, sa, S0, e0, pw, ws):
     ev(x, v, a, t, 1.0, sa, S0, -1 - (n - n), 0.0, 0.0, 0.0, e0, n < 0, pw, ws)
 
 
-def evaluate_function_type(sa_type):
-    """The Numba first-class function type of :func:`evaluate` for a model whose
-    :class:`SystemArrays` have the Numba type ``sa_type``: compiled callers that receive
-    ``evaluate`` as an argument of this type call its compiled code through a pointer instead of
-    linking (and re-optimizing) a copy of it and of the whole kinematics into their own code."""
+#: Numba type of :func:`evaluation_workspace`'s tuple (H, Hd, Hdd, Es, Ap)
+WORKSPACE_TYPE = types.Tuple((types.float64[:, :, ::1],) * 3 + (types.float64[:, :, :, ::1],) * 2)
+
+
+def evaluate_signature(sa_type):
+    """The Numba signature of :func:`evaluate` for a model whose :class:`SystemArrays` have the
+    Numba type ``sa_type`` (the step loop's function type and the ahead-of-time export)."""
     f8 = types.float64
     v1 = types.float64[::1]
-    ws = types.Tuple((types.float64[:, :, ::1],) * 3 + (types.float64[:, :, :, ::1],) * 2)
-    return types.FunctionType(v1(v1, v1, v1, f8, f8, sa_type, types.float64[:, ::1], types.int64, f8, f8, f8, v1,
-                                 types.boolean, v1, ws))
+    return v1(v1, v1, v1, f8, f8, sa_type, types.float64[:, ::1], types.int64, f8, f8, f8, v1, types.boolean, v1,
+              WORKSPACE_TYPE)
+
+
+def evaluate_function_type(sa_type):
+    """The Numba first-class function type of :func:`evaluate` (:func:`evaluate_signature`):
+    compiled callers that receive ``evaluate`` as an argument of this type call its compiled code
+    through a pointer instead of linking (and re-optimizing) a copy of it and of the whole
+    kinematics into their own code."""
+    return types.FunctionType(evaluate_signature(sa_type))
 
 
 def residual(x, v, a, t, lf, sa):

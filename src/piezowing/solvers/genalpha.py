@@ -915,8 +915,9 @@ _MARCH_KERNELS: dict = {}
 _MARCH_PARAMETERS = tuple(inspect.signature(_march).parameters)[3:]
 
 
-def march(*args):
-    """The compiled fixed-step loop :func:`_march` on ``args`` (its arguments after the functions).
+def _march_jit(*args):
+    """The JIT-compiled fixed-step loop :func:`_march` on ``args`` (its arguments after the
+    functions); :data:`march` calls it where no ahead-of-time loop takes the arguments.
 
     The loop receives :func:`~piezowing.system.evaluate`, the analytic mass columns
     (:func:`~piezowing.system.step_mass_into`) and the Schur blocks (:func:`schur_parts`)
@@ -931,12 +932,6 @@ def march(*args):
         raise TypeError(f"march takes {len(_MARCH_PARAMETERS)} arguments ({', '.join(_MARCH_PARAMETERS)}), "
                         f"got {len(args)}")
     key = tuple(numba.typeof(arg) for arg in args)
-    mod, sigs = _aot.loaded()
-    if mod is not None:
-        if sigs.get("march") == key:  # compiled ahead of time (piezowing.aot)
-            _MARCH_ENTRY.calls += 1
-            return mod.march(*args)
-        _MARCH_ENTRY.fallbacks += 1
     kernel = _MARCH_KERNELS.get(key)
     if kernel is None:
         kernel = njit(_march_function_types(key) + key, cache=True, no_cfunc_wrapper=True)(_march)
@@ -950,7 +945,6 @@ def _march_function_types(key):
     :func:`schur_parts`), for the loop's argument types ``key``."""
     arg = dict(zip(_MARCH_PARAMETERS, key))
     sa_type = arg["sa"]
-    field = dict(zip(sa_type.fields, sa_type.types))
     m2 = arg["S"]  # the tangent: float64, 2-D, C order, as all the matrices the loop passes on
     v1 = arg["x"]
     mass = types.FunctionType(types.none(v1, sa_type, m2))
@@ -1065,7 +1059,8 @@ def march_adaptive(x, v, a, at, t, h, t_stop, am, af, beta, gamma, rtol, max_ite
     return 0, steps, t, i_out, h, n_rej, n_iter_total
 
 
-#: the fixed-step loop's counts of compiled and JIT calls (march checks the types itself)
-_MARCH_ENTRY = _aot.entry("march", None)
+#: the fixed-step loop as Python calls it: compiled ahead of time where built (piezowing.aot),
+#: else :func:`_march_jit`
+march = _aot.entry("march", _march_jit)
 #: Python-side entry of the error-controlled loop: compiled ahead of time where built (piezowing.aot)
 march_adaptive_py = _aot.entry("march_adaptive", march_adaptive)
