@@ -23,6 +23,7 @@ pointers, so results agree with the JIT path to rounding (``tests/test_aot.py``)
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import importlib.machinery
 import importlib.util
@@ -153,6 +154,26 @@ def _python_functions():
     }
 
 
+@contextlib.contextmanager
+def _numpy_error_model():
+    """pycc compiles the exported functions with flags of its own: give them the error model of
+    the package's kernels (``piezowing._jit``) while the module is built."""
+    import numba.pycc.compiler as pycc_compiler
+
+    base = pycc_compiler.Flags
+
+    class Flags(base):
+        def __init__(self, *args, **kwargs):
+            super().__init__(*args, **kwargs)
+            self.error_model = "numpy"
+
+    pycc_compiler.Flags = Flags
+    try:
+        yield
+    finally:
+        pycc_compiler.Flags = base
+
+
 def build(force: bool = False, verbose: bool = False) -> tuple[Path, float]:
     """Compile the entries into the extension module (see the module docstring).
 
@@ -187,7 +208,7 @@ def build(force: bool = False, verbose: bool = False) -> tuple[Path, float]:
         cc.verbose = verbose
         for entry, sig in sigs.items():
             cc.export(entry, sig)(funcs[entry])
-        with warnings.catch_warnings():
+        with warnings.catch_warnings(), _numpy_error_model():
             warnings.simplefilter("ignore", NumbaExperimentalFeatureWarning)
             cc.compile()
         built = next(Path(tmp).glob(name + "*"))

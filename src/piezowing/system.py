@@ -30,7 +30,9 @@ import math
 from typing import NamedTuple
 
 import numpy as np
-from numba import njit, types
+from numba import types
+
+from piezowing._jit import njit
 
 from . import aot as _aot
 from .beam.kinematics import adjoint, forward, forward_into, inertial_forces

@@ -17,7 +17,7 @@ Everything here is O(ne) per call except the full Jacobians, which are O(ne^2):
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
+from piezowing._jit import njit
 
 from .. import aot as _aot
 

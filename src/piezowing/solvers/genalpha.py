@@ -26,7 +26,9 @@ from dataclasses import dataclass
 
 import numba
 import numpy as np
-from numba import njit, types
+from numba import types
+
+from piezowing._jit import njit
 
 from .. import aot as _aot
 
