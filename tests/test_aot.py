@@ -108,7 +108,7 @@ def test_argument_checks_reject_what_the_compiled_code_would_misread(built, lco_
     n = sizes(sa)[3]
     x = np.zeros(n)
     args = [x, x, x, 0.0, 1.0, sa, np.empty((0, 0)), 0, 0.0, 0.0, 0.0, np.empty(0), False, np.empty(0),
-            pw.system.NO_WORKSPACE]
+            pw.system.workspace(sa)]
     assert check(tuple(args))
     bad = {
         0: x.astype(np.float32),            # another dtype

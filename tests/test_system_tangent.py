@@ -16,7 +16,7 @@ from piezowing.build import build_model
 from piezowing.solvers.common import block_scales
 from piezowing.solvers.genalpha import GeneralizedAlpha
 from piezowing.solvers.static import solve_static
-from piezowing.system import NO_WORKSPACE, evaluation_workspace, mass_columns, residual, sizes, tangent_central, tangent_fd, tangent_fd_into
+from piezowing.system import evaluation_workspace, workspace, mass_columns, residual, sizes, tangent_central, tangent_fd, tangent_fd_into
 
 
 @pytest.fixture(scope="module")
@@ -98,17 +98,17 @@ def test_evaluate_modes_agree(lco_state):
     r = residual(x, v, a, 0.0, 1.0, sa)
     S = np.zeros((n, n))
     pw7 = np.zeros(7)
-    r_t = evaluate(x, v, a, 0.0, 1.0, sa, S, n, cx, cv, 1.0, xs, False, pw7, NO_WORKSPACE)
+    r_t = evaluate(x, v, a, 0.0, 1.0, sa, S, n, cx, cv, 1.0, xs, False, pw7, workspace(sa))
     np.testing.assert_array_equal(r_t, r)  # same arithmetic: bit-identical
     np.testing.assert_array_equal(S, tangent_fd(x, v, a, 0.0, 1.0, cx, cv, 1.0, xs, sa))
     np.testing.assert_array_equal(pw7, np.array(powers(x, v, a, 0.0, sa)))
     only = np.zeros(7)
-    r_p = evaluate(x, v, a, 0.0, 1.0, sa, np.zeros((0, 0)), -1, 0.0, 0.0, 0.0, np.zeros(0), False, only, NO_WORKSPACE)
+    r_p = evaluate(x, v, a, 0.0, 1.0, sa, np.zeros((0, 0)), -1, 0.0, 0.0, 0.0, np.zeros(0), False, only, workspace(sa))
     np.testing.assert_array_equal(only, pw7)
     # a reused workspace (as the step loops keep one) holds another state's kinematics: every
     # call recomputes it from the root, so the results are bit-identical to fresh arrays
     ne = sa.lengths.size
-    ws = evaluation_workspace(ne)
+    ws = evaluation_workspace(ne, n)
     S2 = np.zeros((n, n))
     evaluate(1.1 * x, 0.9 * v, a, 0.0, 1.0, sa, S2, n, cx, cv, 1.0, xs, False, np.zeros(7), ws)
     pw_ws = np.zeros(7)

@@ -116,7 +116,7 @@ def _types(sa_type):
         "march_adaptive": adaptive,
         "tangent_central": m2(v1, v1, v1, f8, f8, i8, v1, sa_type),
         "nodal_states": types.UniTuple(a3, 2)(v1, v1, sa_type),
-        "evaluation_workspace": ws(i8),
+        "evaluation_workspace": ws(i8, i8),
         "signal": f8(i8, f8, iv, m2, v1, v1),
         "forward_into": types.none(i8, v1, v1, v1, v1, a3, m2, a3, a3, a3, a4, a4),
         "jacobian": a4(v1, v1, a3, m2),

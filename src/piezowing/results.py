@@ -31,7 +31,7 @@ def _node_history(X, V, ns, lengths, joints, h_root, idx):
     Xs = np.ascontiguousarray(X[:, :ns], dtype=float)
     Vs = np.ascontiguousarray(V[:, :ns], dtype=float)
     z = np.zeros(ns)
-    _, _, Hdd, Es, Ap = evaluation_workspace_py(ne)
+    _, _, Hdd, Es, Ap = evaluation_workspace_py(ne, ns)[:5]
     # the nodes of a chunk of states straight into arrays of the chunk (the root rates stay
     # zero), then the wanted nodes picked out of the whole chunk at once: per state only the call
     chunk = 256

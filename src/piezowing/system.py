@@ -35,7 +35,8 @@ from numba import types
 from piezowing._jit import njit
 
 from . import aot as _aot
-from .beam.kinematics import adjoint, forward, forward_into, inertial_forces
+from .beam.expmap import N_BASIS
+from .beam.kinematics import adjoint_into, forward, forward_scratch_into, inertial_forces_into
 from .beam.mass import fill_across_elements, strain_mass_twists_into
 
 
@@ -207,10 +208,14 @@ _WLUMP = np.array([0.25, 0.5, 0.25])
 
 
 @njit(cache=True, no_cpython_wrapper=True, no_cfunc_wrapper=True)
-def external_forces(t, lf, H, sa):
-    """Nodal generalized external forces (3 ne, 4, 3): gravity/base inertia, point, distributed."""
+def external_forces_into(t, lf, H, sa, F):
+    """Nodal generalized external forces into ``F`` (3 ne, 4, 3): gravity/base inertia, point,
+    distributed."""
     ne = sa.lengths.shape[0]
-    F = np.zeros((3 * ne, 4, 3))
+    for m in range(3 * ne):
+        for i in range(4):
+            for j in range(3):
+                F[m, i, j] = 0.0
     g0 = sa.gravity[0] * lf
     g1 = sa.gravity[1] * lf
     g2 = sa.gravity[2] * lf
@@ -265,7 +270,6 @@ def external_forces(t, lf, H, sa):
                 F[n, 0, 2] += w * f2
                 if has_m:
                     _add_moment(F[n], H[n], m0, m1, m2, w)
-    return F
 
 
 
@@ -549,32 +553,42 @@ def step_mass_into(eps, sa, M):
     fill_across_elements(xi, psi, phi, M[:ns])
 
 
-@njit(cache=True, inline="always")  # one call site (evaluate); kept apart for reading
-def _residual_body(x, v, a, t, lf, sa, pw, powers_only, e0, H, Hd, Hdd, Es, Ap):
-    """Residual r(X, V, A, t); with ``pw`` of length 7 (or 8) also the powers (see :func:`_powers_into`).
+# a kernel of its own, not inlined into evaluate: an inlined copy binds its arguments to new
+# variables, and counted references to the model's and the workspace's 53 arrays on every pass
+# (docs/performance.md, tenth round)
+@njit(cache=True, no_cpython_wrapper=True, no_cfunc_wrapper=True)
+def _residual_body(x, v, a, t, lf, sa, pw, powers_only, e0, ws, r):
+    """Residual r(X, V, A, t) into ``r``; with ``pw`` of length 7 (or 8) also the powers (see
+    :func:`_powers_into`).
 
     ``powers_only`` skips the generalized forces (only the inflow rows are filled). The
-    kinematics go into ``H, Hd, Hdd, Es, Ap``, recomputed from element ``e0`` on (the ones
-    upstream are kept from the previous call: see :func:`~piezowing.beam.kinematics.forward_into`).
+    kinematics go into the workspace's ``H, Hd, Hdd, Es, Ap``, recomputed from element ``e0`` on
+    (the ones upstream are kept from the previous call: see
+    :func:`~piezowing.beam.kinematics.forward_into`); its other arrays are scratch
+    (:func:`evaluation_workspace`).
     """
+    H, Hd, Hdd, Es, Ap, R, N3, P, E2, cf, A43, Y, gk = ws
     ne = sa.lengths.shape[0]
     ns = 4 * ne
     npo = sa.port_Cp.shape[0]
     nrl = sa.rl_R.shape[0]
     nin = sa.strip_b.shape[0] * sa.infl_b.shape[0]
     i_in = ns + npo + nrl
-    r = np.zeros(i_in + nin)
+    for i in range(r.shape[0]):
+        r[i] = 0.0
     eps = x[:ns]
     epsd = v[:ns]
     epsdd = a[:ns]
-    forward_into(e0, eps, epsd, epsdd, sa.lengths, sa.joints, sa.h_root, H, Hd, Hdd, Es, Ap)
-    Fe = external_forces(t, lf, H, sa)
+    forward_scratch_into(e0, eps, epsd, epsdd, sa.lengths, sa.joints, sa.h_root, H, Hd, Hdd, Es, Ap, P, E2[0], E2[1],
+                         cf)
+    Fe = N3[0]
+    external_forces_into(t, lf, H, sa, Fe)
     if nin > 0:
         aero_strips(t, H, Hd, Hdd, v[i_in:], a[i_in:], sa, Fe, r[i_in:])
     if pw.shape[0] >= 7:
-        _powers_into(x, v, a, Hd, Fe, sa, pw)
+        _powers_into(x, v, a, Hd, Fe, sa, pw, N3[2])
     if powers_only:
-        return r
+        return
     # mass-proportional damping: inertial forces of hddot + alpha hdot (after the aerodynamics,
     # whose apparent mass sees the motion itself). Explicit loops instead of array expressions
     # throughout: each of those compiles to a kernel of its own (seconds of first-run compile time)
@@ -585,18 +599,24 @@ def _residual_body(x, v, a, t, lf, sa, pw, powers_only, e0, H, Hd, Hdd, Es, Ap):
         al = sa.mass_damping[e]
         if al != 0.0:
             if not copied:
-                Hi = Hdd.copy()
+                Hi = N3[1]
+                for m in range(3 * ne):
+                    for i in range(4):
+                        for j in range(3):
+                            Hi[m, i, j] = Hdd[m, i, j]
                 copied = True
             for k in range(3):
                 for i in range(4):
                     for j in range(3):
                         Hi[3 * e + k, i, j] += al * Hd[3 * e + k, i, j]
-    Fi = inertial_forces(Hi, sa.lengths, sa.mass_sec)
+    Fi = N3[2]
+    inertial_forces_into(Hi, sa.lengths, sa.mass_sec, Fi)
     for m in range(3 * ne):
         for i in range(4):
             for j in range(3):
                 Fi[m, i, j] -= Fe[m, i, j]
-    gen = adjoint(eps, Fi, H, Es, Ap, sa.lengths, sa.joints)
+    gen = R[5]
+    adjoint_into(eps, Fi, H, Es, Ap, sa.lengths, sa.joints, gen, A43[0], A43[1], Y, gk, A43[2])
     for i in range(ns):
         r[i] = gen[i]
     # stiffness and damping (element K_e = l_e K_s)
@@ -630,18 +650,17 @@ def _residual_body(x, v, a, t, lf, sa, pw, powers_only, e0, H, Hd, Hdd, Es, Ap):
     for k in range(nrl):
         p = sa.rl_port[k]
         r[ns + npo + k] = sa.rl_L[k] * a[ns + npo + k] + sa.rl_R[k] * v[ns + npo + k] - v[ns + p]
-    return r
 
 
 @njit(cache=True, no_cpython_wrapper=True, no_cfunc_wrapper=True)
-def _powers_into(x, v, a, Hd, Fe, sa, pw):
+def _powers_into(x, v, a, Hd, Fe, sa, pw, Fm):
     """Energies and powers for the energy balance (FORMULATION.md sec. 4) into ``pw``.
 
     ``pw`` = (kinetic, strain, electric_stored, p_ext, p_damp, p_load, p_source); ``Fe`` are the
     nodal external (and aerodynamic) generalized forces, ``Hd`` the nodal rates. A ``pw`` of
     length 8 with ``pw[7] != 0`` asks for the powers without the kinetic energy (``pw[0]`` is left
     as it is; the step loops need it at stored states only), unless mass-proportional damping
-    needs it for its power.
+    needs it for its power. ``Fm`` (3 ne, 4, 3) is scratch for ``M hdot``.
     """
     ne = sa.lengths.shape[0]
     ns = 4 * ne
@@ -665,7 +684,7 @@ def _powers_into(x, v, a, Hd, Fe, sa, pw):
     if kinetic:
         # T = 1/2 hdot^T M hdot and the mass-proportional damping power alpha hdot^T M hdot,
         # from one product M hdot
-        Fm = inertial_forces(Hd, sa.lengths, sa.mass_sec)
+        inertial_forces_into(Hd, sa.lengths, sa.mass_sec, Fm)
         T = 0.0
         for e in range(ne):
             te = 0.0
@@ -724,16 +743,29 @@ def _powers_into(x, v, a, Hd, Fe, sa, pw):
 
 
 @njit(cache=True)
-def evaluation_workspace(ne):
-    """Kinematics arrays (H, Hd, Hdd, Es, Ap) for :func:`evaluate` and
-    :func:`~piezowing.beam.kinematics.forward_into` (the root rates must stay zero)."""
+def evaluation_workspace(ne, n):
+    """The arrays :func:`evaluate` works in, for ``ne`` elements and ``n`` unknowns.
+
+    ``(H, Hd, Hdd, Es, Ap, R, N3, P, E2, cf, A43, Y, gk)``: the kinematics (H, Hd, Hdd: 3 ne x 4 x 3;
+    Es: ne x 2 x 4 x 4; Ap: ne x 3 x 4 x 4; also for
+    :func:`~piezowing.beam.kinematics.forward_into`, whose root rates must stay zero), then
+    scratch: ``R`` (6, n) the residual, the perturbed residual, the perturbed X, V, A and the
+    generalized forces; ``N3`` (3, 3 ne, 4, 3) nodal forces; the forward sweep's ``P``, ``E2``
+    and ``cf``; the adjoint's ``A43``, ``Y`` and ``gk``. With these :func:`evaluate` allocates
+    nothing, which also lets Numba drop the reference counts of its arguments (docs/performance.md,
+    tenth round).
+    """
     return (np.zeros((3 * ne, 4, 3)), np.zeros((3 * ne, 4, 3)), np.zeros((3 * ne, 4, 3)),
-            np.zeros((ne, 2, 4, 4)), np.zeros((ne, 3, 4, 4)))
+            np.zeros((ne, 2, 4, 4)), np.zeros((ne, 3, 4, 4)), np.zeros((6, n)), np.zeros((3, 3 * ne, 4, 3)),
+            np.zeros((N_BASIS, 4, 4)), np.zeros((2, 2, 4, 4)), np.zeros((2, 13)), np.zeros((3, 4, 3)),
+            np.zeros((4, 4)), np.zeros(4))
 
 
-#: "no workspace": :func:`evaluate` allocates its own (Python callers)
-NO_WORKSPACE = (np.zeros((0, 4, 3)), np.zeros((0, 4, 3)), np.zeros((0, 4, 3)), np.zeros((0, 2, 4, 4)),
-                np.zeros((0, 3, 4, 4)))
+def workspace(sa, n=None):
+    """A fresh :func:`evaluation_workspace` for the model ``sa`` (``n`` unknowns: by default the
+    model's)."""
+    ne = sa.lengths.shape[0]
+    return evaluation_workspace_py(ne, sizes(sa)[3] if n is None else int(n))
 
 
 @njit(cache=True)
@@ -756,26 +788,33 @@ def evaluate(x, v, a, t, lf, sa, S, j1, cx, cv, ca, xscale, skip_ext, pw, ws):
     of their code when it is first compiled, so a tangent and an energy kernel of their own
     would cost seconds of first-run compile time each.
 
-    ``ws`` = (H, Hd, Hdd, Es, Ap): the kinematics arrays, reused across calls when sized for the
-    model (:func:`evaluation_workspace`; the step loops keep one), else allocated here
-    (:data:`NO_WORKSPACE`). Their contents are recomputed from the root on every call.
+    ``ws``: the arrays it works in (:func:`evaluation_workspace`, sized for the model and for
+    ``n`` unknowns; the step loops keep one, Python callers make one: :func:`workspace`). The
+    kinematics in it are recomputed from the root on every call. The returned residual is a row
+    of ``ws``: the next call with the same ``ws`` overwrites it.
     """
     ne = sa.lengths.shape[0]
     ns = 4 * ne
     n = x.shape[0]
-    r0 = x[:0]  # replaced by the unperturbed pass (k = 0), which always runs first
+    R = ws[5]
+    if ws[0].shape[0] != 3 * ne or R.shape[1] != n:
+        raise ValueError("evaluate: the workspace is sized for another model (see evaluation_workspace)")
+    r0 = R[0]
     if j1 > 0:
-        xp = x.copy()
-        vp = v.copy()
-        ap = a.copy()
+        rp = R[1]
+        xp = R[2]
+        vp = R[3]
+        ap = R[4]
+        for i in range(n):
+            xp[i] = x[i]
+            vp[i] = v[i]
+            ap[i] = a[i]
     else:
+        rp = r0
         xp = x
         vp = v
         ap = a
     nopw = pw[:0]
-    H, Hd, Hdd, Es, Ap = ws
-    if H.shape[0] != 3 * ne:
-        H, Hd, Hdd, Es, Ap = evaluation_workspace(ne)
     # passes: the unperturbed one (k = 0), the first-order states' columns (their coordinates
     # and rates do not enter the kinematics: nothing to recompute), then the strain columns from
     # the tip inwards, so that each pass recomputes the kinematics from its element on only and
@@ -812,9 +851,8 @@ def evaluate(x, v, a, t, lf, sa, S, j1, cx, cv, ca, xscale, skip_ext, pw, ws):
             xp[j] = x[j] + cx * h
             vp[j] = v[j] + cv * h
             ap[j] = a[j] + ca * h
-        rp = _residual_body(xp, vp, ap, t, lf, sa, pw if j < 0 else nopw, j1 < 0, e0, H, Hd, Hdd, Es, Ap)
+        _residual_body(xp, vp, ap, t, lf, sa, pw if j < 0 else nopw, j1 < 0, e0, ws, r0 if j < 0 else rp)
         if j < 0:
-            r0 = rp  # each pass returns a new array
             continue
         xp[j] = x[j]
         vp[j] = v[j]
@@ -824,7 +862,7 @@ def evaluate(x, v, a, t, lf, sa, S, j1, cx, cv, ca, xscale, skip_ext, pw, ws):
     return r0
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, no_cpython_wrapper=True, no_cfunc_wrapper=True)
 def evaluate_residual(ev, x, v, a, t, lf, sa, S0, e0, ws):
     """:func:`evaluate` (passed as ``ev``) in its residual-only mode, for compiled callers.
 
@@ -835,13 +873,14 @@ def evaluate_residual(ev, x, v, a, t, lf, sa, S0, e0, ws):
     ``S0`` (0 x 0) and ``e0`` (length 0) are placeholder arrays the caller allocates once. The
     mode arguments are formed at run time here: literal constants passed from compiled code
     would compile another specialization of :func:`evaluate` (first-run compile time;
-    ``tests/test_compile_specializations.py``). Inlined: no kernel of its own.
+    ``tests/test_compile_specializations.py``). Not inlined: an inlined copy binds its arguments
+    to new variables and counts references to each of the model's arrays on every call.
     """
     n = x.shape[0]
     return ev(x, v, a, t, lf, sa, S0, n - n, 0.0, 0.0, 0.0, e0, n < 0, e0, ws)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, no_cpython_wrapper=True, no_cfunc_wrapper=True)
 def evaluate_energies(ev, x, v, a, t, sa, S0, e0, pw, ws):
     """:func:`evaluate` in its energies-only mode (see :func:`evaluate_residual`): ``pw`` gets
     (kinetic, strain, electric_stored, p_ext, p_damp, p_load, p_source) at (X, V, A)."""
@@ -849,8 +888,11 @@ def evaluate_energies(ev, x, v, a, t, sa, S0, e0, pw, ws):
     ev(x, v, a, t, 1.0, sa, S0, -1 - (n - n), 0.0, 0.0, 0.0, e0, n < 0, pw, ws)
 
 
-#: Numba type of :func:`evaluation_workspace`'s tuple (H, Hd, Hdd, Es, Ap)
-WORKSPACE_TYPE = types.Tuple((types.float64[:, :, ::1],) * 3 + (types.float64[:, :, :, ::1],) * 2)
+#: Numba type of :func:`evaluation_workspace`'s tuple
+WORKSPACE_TYPE = types.Tuple((types.float64[:, :, ::1],) * 3 + (types.float64[:, :, :, ::1],) * 2
+                             + (types.float64[:, ::1], types.float64[:, :, :, ::1], types.float64[:, :, ::1],
+                                types.float64[:, :, :, ::1], types.float64[:, ::1], types.float64[:, :, ::1],
+                                types.float64[:, ::1], types.float64[::1]))
 
 
 def evaluate_signature(sa_type):
@@ -877,7 +919,8 @@ def residual(x, v, a, t, lf, sa):
     :func:`evaluate` itself: a compiled wrapper would re-optimize the whole kinematics again.)
     """
     e = np.empty(0)
-    return evaluate_py(x, v, a, float(t), float(lf), sa, np.empty((0, 0)), 0, 0.0, 0.0, 0.0, e, False, e, NO_WORKSPACE)
+    return evaluate_py(x, v, a, float(t), float(lf), sa, np.empty((0, 0)), 0, 0.0, 0.0, 0.0, e, False, e,
+                       workspace(sa, x.shape[0]))
 
 
 def powers(x, v, a, t, sa):
@@ -888,7 +931,7 @@ def powers(x, v, a, t, sa):
     pw = np.zeros(7)
     x = np.ascontiguousarray(x, dtype=float)
     evaluate_py(x, np.ascontiguousarray(v, dtype=float), np.ascontiguousarray(a, dtype=float), float(t), 1.0, sa,
-             np.empty((0, 0)), -1, 0.0, 0.0, 0.0, np.empty(0), False, pw, NO_WORKSPACE)
+             np.empty((0, 0)), -1, 0.0, 0.0, 0.0, np.empty(0), False, pw, workspace(sa, x.shape[0]))
     return tuple(float(p) for p in pw)
 
 
@@ -898,7 +941,7 @@ def tangent_fd_into(S, j1, x, v, a, t, lf, cx, cv, ca, xscale, sa, skip_ext):
     One-sided differences of the residual (see :func:`evaluate`).
     """
     evaluate_py(x, v, a, float(t), float(lf), sa, S, int(j1), float(cx), float(cv), float(ca), xscale,
-             bool(skip_ext), np.empty(0), NO_WORKSPACE)
+             bool(skip_ext), np.empty(0), workspace(sa, np.shape(x)[0]))
 
 
 def tangent_fd(x, v, a, t, lf, cx, cv, ca, xscale, sa):
@@ -922,7 +965,8 @@ def tangent_central(x, v, a, t, lf, which, xscale, sa):
     S = np.zeros((n, n))
     S0 = np.empty((0, 0))
     e0 = np.empty(0)
-    ws = evaluation_workspace(sa.lengths.shape[0])
+    ws = evaluation_workspace(sa.lengths.shape[0], n)
+    rp = np.empty(n)
     for j in range(n):
         h = 1.0e-6 * max(abs(x[j]), xscale[j])
         xp = x.copy()
@@ -940,7 +984,9 @@ def tangent_central(x, v, a, t, lf, which, xscale, sa):
         else:
             ap[j] += h
             am[j] -= h
-        rp = evaluate_residual(evaluate, xp, vp, ap, t, lf, sa, S0, e0, ws)
+        r = evaluate_residual(evaluate, xp, vp, ap, t, lf, sa, S0, e0, ws)
+        for i in range(n):
+            rp[i] = r[i]  # the next call overwrites r (a row of ws)
         rm = evaluate_residual(evaluate, xm, vm, am, t, lf, sa, S0, e0, ws)
         for i in range(n):
             S[i, j] = (rp[i] - rm[i]) / (2.0 * h)

@@ -89,11 +89,15 @@ def forward_into(e0, eps, v, a, lengths, joints, h_root, H, Hd, Hdd, Es, Apow):
     difference columns recompute only the chain downstream of the perturbed element. The root
     rates ``Hd[0]``, ``Hdd[0]`` must be zero. Allocation-free inner loop.
     """
+    forward_scratch_into(e0, eps, v, a, lengths, joints, h_root, H, Hd, Hdd, Es, Apow, np.empty((N_BASIS, 4, 4)),
+                         np.empty((2, 4, 4)), np.empty((2, 4, 4)), np.empty((2, 13)))
+
+
+@njit(cache=True, no_cpython_wrapper=True, no_cfunc_wrapper=True)
+def forward_scratch_into(e0, eps, v, a, lengths, joints, h_root, H, Hd, Hdd, Es, Apow, P, dEv, dEa, cf):
+    """:func:`forward_into` with the caller's scratch arrays ``P`` (N_BASIS, 4, 4), ``dEv``,
+    ``dEa`` (2, 4, 4) and ``cf`` (2, 13): no allocation (the residual's workspace holds them)."""
     ne = lengths.shape[0]
-    P = np.empty((N_BASIS, 4, 4))
-    dEv = np.empty((2, 4, 4))
-    dEa = np.empty((2, 4, 4))
-    cf = np.empty((2, 13))
     if e0 == 0:
         mm43_into(joints[0], h_root, H[0])
     for e in range(e0, ne):
@@ -139,13 +143,22 @@ def adjoint(eps, F, H, Es, Apow, lengths, joints):
     A reverse sweep: the adjoint ``lam`` collects the downstream forces transported to the
     current element's end node.
     """
+    g = np.empty(4 * lengths.shape[0])
+    adjoint_into(eps, F, H, Es, Apow, lengths, joints, g, np.empty((4, 3)), np.empty((4, 3)), np.empty((4, 4)),
+                 np.empty(4), np.empty((4, 3)))
+    return g
+
+
+@njit(cache=True, no_cpython_wrapper=True, no_cfunc_wrapper=True)
+def adjoint_into(eps, F, H, Es, Apow, lengths, joints, g, lam, F2, Y, gk, gam):
+    """:func:`adjoint` into ``g`` (4 ne) with the caller's scratch arrays ``lam``, ``F2``,
+    ``gam`` (4, 3), ``Y`` (4, 4) and ``gk`` (4): no allocation."""
     ne = lengths.shape[0]
-    g = np.zeros(4 * ne)
-    lam = np.zeros((4, 3))
-    F2 = np.empty((4, 3))
-    Y = np.empty((4, 4))
-    gk = np.empty(4)
-    gam = np.empty((4, 3))
+    for i in range(4 * ne):
+        g[i] = 0.0
+    for i in range(4):
+        for j in range(3):
+            lam[i, j] = 0.0
     for e in range(ne - 1, -1, -1):
         ee = eps[4 * e : 4 * e + 4]
         H0 = H[3 * e]
@@ -181,7 +194,6 @@ def adjoint(eps, F, H, Es, Apow, lengths, joints):
                     for k in range(4):
                         acc += G[k, i] * gam[k, j]
                     lam[i, j] = acc
-    return g
 
 
 @njit(cache=True)
@@ -296,8 +308,16 @@ def inertial_forces(Hdd, lengths, mass_sec):
     Element ``e``'s three nodes have the consistent weights ``W = l/12 [[2, 1, 0], [1, 4, 1],
     [0, 1, 2]]``; each entry is written once from the three nodes' products with the sectional
     mass (the same roundings as accumulating them node by node)."""
+    F = np.empty((3 * lengths.shape[0], 4, 3))
+    inertial_forces_into(Hdd, lengths, mass_sec, F)
+    return F
+
+
+@njit(cache=True, no_cpython_wrapper=True, no_cfunc_wrapper=True)
+def inertial_forces_into(Hdd, lengths, mass_sec, F):
+    """:func:`inertial_forces` into ``F`` (3 ne, 4, 3; every entry written), allocating only
+    three 4 x 3 scratch arrays."""
     ne = lengths.shape[0]
-    F = np.empty((3 * ne, 4, 3))
     X0 = np.empty((4, 3))
     X1 = np.empty((4, 3))
     X2 = np.empty((4, 3))
@@ -317,7 +337,6 @@ def inertial_forces(Hdd, lengths, mass_sec):
                 F[3 * e, i, j] = c2 * x0 + c * x1
                 F[3 * e + 1, i, j] = c * x0 + c4 * x1 + c * x2
                 F[3 * e + 2, i, j] = c * x1 + c2 * x2
-    return F
 
 
 @njit(cache=True)

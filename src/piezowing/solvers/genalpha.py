@@ -780,7 +780,7 @@ def _march(ev, mass_fn, schur_fn, x, v, a, at, t, h, n_steps, out_every, am, af,
     env_Di = np.zeros((n - ns, 2), dtype=np.int64)
     env_BDi = np.zeros((ns, 2), dtype=np.int64)
     env_DiC = np.zeros((n - ns, 2), dtype=np.int64)
-    ws = evaluation_workspace(ns // 4)
+    ws = evaluation_workspace(ns // 4, n)
     g = np.empty(n)  # scratch of the Newton loop and the step's energy terms
     pw = np.zeros(8)  # the step's energy terms and _record's flag
     S0 = np.empty((0, 0))
@@ -1000,7 +1000,7 @@ def march_adaptive(x, v, a, at, t, h, t_stop, am, af, beta, gamma, rtol, max_ite
     S = np.zeros((n, n))
     Sinv = np.zeros((n, n))
     work = np.empty((n, n))
-    ws = evaluation_workspace(sa.lengths.shape[0])
+    ws = evaluation_workspace(sa.lengths.shape[0], x.shape[0])
     pw = np.zeros(8)  # the step's energy terms and _record's flag
     S0 = np.empty((0, 0))
     e0 = np.empty(0)
