@@ -72,10 +72,13 @@ def test_fixed_step_run_matches_the_jit(built, lco_model):
     rj = _with_aot(False, run)
     assert _counts()["march"] == after  # the JIT run did not touch the compiled module
     assert ra.status == rj.status == 0 and ra.newton_iterations == rj.newton_iterations
-    # same code, different call paths: rounding only (the runs were bit-identical when measured)
+    # same code, different call paths: rounding only. The kernels fuse multiply-adds (piezowing._jit)
+    # and LLVM contracts the module's and the JIT's differently inlined code differently, so the
+    # roundings differ; over these 300 steps of a growing flutter motion that reached 6.9e-10 of
+    # each coordinate's range (bit-identical before the FMAs): bound 1e-8
     scale = np.abs(rj.x).max(axis=0) + 1e-12
-    assert np.max(np.abs(ra.x - rj.x) / scale) < 1e-10
-    assert np.allclose(ra.energy, rj.energy, rtol=1e-10, atol=1e-14)  # energies: same rounding bound
+    assert np.max(np.abs(ra.x - rj.x) / scale) < 1e-8
+    assert np.allclose(ra.energy, rj.energy, rtol=1e-8, atol=1e-14)  # energies: same rounding bound
 
 
 def test_error_controlled_run_matches_the_jit(built, lco_model):

@@ -1,4 +1,5 @@
-"""The package's kernel decorator: ``numba.njit`` with NumPy's floating-point error model.
+"""The package's kernel decorator: ``numba.njit`` with NumPy's floating-point error model and
+fused multiply-adds.
 
 Under Numba's default (``error_model="python"``) every division checks its divisor and may raise
 ``ZeroDivisionError``. Those raise paths also keep Numba's reference-count pruning from removing
@@ -7,6 +8,13 @@ the increments and decrements of array arguments: a kernel that takes the model'
 them up on entry and down on exit, 80 calls per call (docs/performance.md, tenth round). With
 ``error_model="numpy"`` a division by zero gives inf or nan, as NumPy does; the solvers check
 every residual for non-finite values and stop with a message, so no error goes unnoticed.
+
+``fastmath={"contract"}`` lets LLVM fuse a multiplication and the addition that uses it into one
+FMA instruction (one rounding instead of two). The kernels are chains of small dot products whose
+latency sets their speed; the 100 s limit cycle ran 10-15 % faster in alternating runs
+(docs/performance.md, tenth round). Only contraction: no reassociation and no assumptions about
+non-finite values, so a NaN still shows, and every kernel gets the same flag (a flag on one kernel
+spreads into the callees it shares with others). Results change at the level of rounding.
 """
 
 from __future__ import annotations
@@ -15,8 +23,10 @@ import numba
 
 
 def njit(*args, **kwargs):
-    """``numba.njit`` with ``error_model="numpy"`` unless given (same arguments otherwise)."""
+    """``numba.njit`` with ``error_model="numpy"`` and ``fastmath={"contract"}`` unless given (same
+    arguments otherwise)."""
     kwargs.setdefault("error_model", "numpy")
+    kwargs.setdefault("fastmath", {"contract"})
     return numba.njit(*args, **kwargs)
 
 

@@ -156,9 +156,10 @@ def _python_functions():
 
 @contextlib.contextmanager
 def _numpy_error_model():
-    """pycc compiles the exported functions with flags of its own: give them the error model of
-    the package's kernels (``piezowing._jit``) while the module is built."""
+    """pycc compiles the exported functions with flags of its own: give them the error model and
+    the fused multiply-adds of the package's kernels (``piezowing._jit``) while the module is built."""
     import numba.pycc.compiler as pycc_compiler
+    from numba.core import cpu
 
     base = pycc_compiler.Flags
 
@@ -166,6 +167,7 @@ def _numpy_error_model():
         def __init__(self, *args, **kwargs):
             super().__init__(*args, **kwargs)
             self.error_model = "numpy"
+            self.fastmath = cpu.FastMathOptions({"contract"})
 
     pycc_compiler.Flags = Flags
     try:

@@ -862,7 +862,7 @@ def evaluate(x, v, a, t, lf, sa, S, j1, cx, cv, ca, xscale, skip_ext, pw, ws):
     return r0
 
 
-@njit(cache=True, no_cpython_wrapper=True, no_cfunc_wrapper=True)
+@njit(cache=True, inline="always")
 def evaluate_residual(ev, x, v, a, t, lf, sa, S0, e0, ws):
     """:func:`evaluate` (passed as ``ev``) in its residual-only mode, for compiled callers.
 
@@ -873,14 +873,14 @@ def evaluate_residual(ev, x, v, a, t, lf, sa, S0, e0, ws):
     ``S0`` (0 x 0) and ``e0`` (length 0) are placeholder arrays the caller allocates once. The
     mode arguments are formed at run time here: literal constants passed from compiled code
     would compile another specialization of :func:`evaluate` (first-run compile time;
-    ``tests/test_compile_specializations.py``). Not inlined: an inlined copy binds its arguments
-    to new variables and counts references to each of the model's arrays on every call.
+    ``tests/test_compile_specializations.py``). Inlined: no kernel of its own (a kernel taking
+    ``evaluate`` itself as an argument could not be cached: the dispatcher is a dynamic global).
     """
     n = x.shape[0]
     return ev(x, v, a, t, lf, sa, S0, n - n, 0.0, 0.0, 0.0, e0, n < 0, e0, ws)
 
 
-@njit(cache=True, no_cpython_wrapper=True, no_cfunc_wrapper=True)
+@njit(cache=True, inline="always")
 def evaluate_energies(ev, x, v, a, t, sa, S0, e0, pw, ws):
     """:func:`evaluate` in its energies-only mode (see :func:`evaluate_residual`): ``pw`` gets
     (kinetic, strain, electric_stored, p_ext, p_damp, p_load, p_source) at (X, V, A)."""
