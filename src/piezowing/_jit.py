@@ -5,14 +5,14 @@ Under Numba's default (``error_model="python"``) every division checks its divis
 ``ZeroDivisionError``. Those raise paths also keep Numba's reference-count pruning from removing
 the increments and decrements of array arguments: a kernel that takes the model's arrays
 (``SystemArrays``, 40 arrays) and divides anywhere, or calls a helper that does, counts each of
-them up on entry and down on exit, 80 calls per call (docs/performance.md, tenth round). With
+them up on entry and down on exit, 80 calls per call (docs/performance.md, eleventh round). With
 ``error_model="numpy"`` a division by zero gives inf or nan, as NumPy does; the solvers check
 every residual for non-finite values and stop with a message, so no error goes unnoticed.
 
 ``fastmath={"contract"}`` lets LLVM fuse a multiplication and the addition that uses it into one
 FMA instruction (one rounding instead of two). The kernels are chains of small dot products whose
 latency sets their speed; the 100 s limit cycle ran 10-15 % faster in alternating runs
-(docs/performance.md, tenth round). Only contraction: no reassociation and no assumptions about
+(docs/performance.md, eleventh round). Only contraction: no reassociation and no assumptions about
 non-finite values, so a NaN still shows, and every kernel gets the same flag (a flag on one kernel
 spreads into the callees it shares with others). Results change at the level of rounding.
 """
@@ -40,7 +40,7 @@ def _mark_propagated_errors() -> bool:
     the function's array arguments, whose counts such an exit leaves as they are. The stores of
     propagated errors are not marked, so every function that calls a kernel keeps two counting
     calls per array argument per call: 80 for a kernel taking the model's 40 arrays, ~0.3 us
-    (docs/performance.md, tenth round). Here the propagating exit stores the exception again,
+    (docs/performance.md, eleventh round). Here the propagating exit stores the exception again,
     marked, on the path that returns (not inside a ``try`` block, where execution goes on): the
     same kind of exit as a raise. Returns whether the patch applied (a Numba without this method
     compiles as before, only slower).

@@ -555,7 +555,7 @@ def step_mass_into(eps, sa, M):
 
 # a kernel of its own, not inlined into evaluate: an inlined copy binds its arguments to new
 # variables, and counted references to the model's and the workspace's 53 arrays on every pass
-# (docs/performance.md, tenth round)
+# (docs/performance.md, eleventh round)
 @njit(cache=True, no_cpython_wrapper=True, no_cfunc_wrapper=True)
 def _residual_body(x, v, a, t, lf, sa, pw, powers_only, e0, ws, r):
     """Residual r(X, V, A, t) into ``r``; with ``pw`` of length 7 (or 8) also the powers (see
@@ -752,8 +752,7 @@ def evaluation_workspace(ne, n):
     scratch: ``R`` (6, n) the residual, the perturbed residual, the perturbed X, V, A and the
     generalized forces; ``N3`` (3, 3 ne, 4, 3) nodal forces; the forward sweep's ``P``, ``E2``
     and ``cf``; the adjoint's ``A43``, ``Y`` and ``gk``. With these :func:`evaluate` allocates
-    nothing, which also lets Numba drop the reference counts of its arguments (docs/performance.md,
-    tenth round).
+    nothing per call (docs/performance.md, eleventh round).
     """
     return (np.zeros((3 * ne, 4, 3)), np.zeros((3 * ne, 4, 3)), np.zeros((3 * ne, 4, 3)),
             np.zeros((ne, 2, 4, 4)), np.zeros((ne, 3, 4, 4)), np.zeros((6, n)), np.zeros((3, 3 * ne, 4, 3)),
