@@ -40,7 +40,7 @@ loops = list(piezowing.solvers.genalpha._MARCH_KERNELS.values())
 for k in loops:
     for cres in k.overloads.values():
         defs = [ln for ln in cres.library.get_llvm_str().splitlines() if ln.startswith("define")]
-        linked = [d for d in defs if any(w in d for w in ("8evaluate", "step_mass_into", "strain_mass", "schur_parts",
+        linked = [d for d in defs if any(w in d for w in ("8evaluate", "13evaluate_into", "step_mass_into", "strain_mass", "schur_parts",
                                                                "forward_into", "7adjoint"))]
         print("LOOP_DEFINES", len(defs), "LINKED", len(linked))
 print("LOOPS", len(loops))

@@ -1,8 +1,15 @@
-"""The package's kernel decorator (piezowing._jit): NumPy's error model and error propagation
-marked for Numba's reference-count pruning. The marking must keep exceptions working (raised,
-propagated through callers, caught in try blocks) while the counting calls go."""
+"""The package's kernel decorator (piezowing._jit): NumPy's error model, error propagation
+marked for Numba's reference-count pruning, and functions that only borrow references compiled
+without counts. The marking must keep exceptions working (raised, propagated through callers,
+caught in try blocks) while the counting calls go; the elision must leave the counts of every
+function that allocates or returns a reference, so that nothing leaks and nothing is freed early."""
 
+import gc
 import re
+import sys
+
+from numba.core.runtime import _nrt_python as _nrt
+from numba.core.runtime import rtsys
 
 import numpy as np
 import pytest
@@ -40,15 +47,60 @@ def _catches(x):
 
 @njit(cache=False, no_cpython_wrapper=True)
 def _calls_kernel(a, b, c):
-    # phi_functions is not inlined at this size: the call checks its status
+    # phi_functions is not inlined at this size: the call checks its status. The temporary makes
+    # this a function that allocates, which keeps its counts (no elision): only the pruning can
+    # remove those of its arguments
+    tmp = np.empty(1)
+    tmp[0] = 0.0
     for i in range(a.shape[0]):
         p2, p3, d2, d3, dd2, dd3 = phi_functions(b[i])
-        a[i] += p2 * c[i] + d3
+        a[i] += p2 * c[i] + d3 + tmp[0]
 
 
 @njit(cache=False)
 def _driver(a, b, c):
     _calls_kernel(a, b, c)
+
+
+@njit(cache=False)
+def _borrower(pair, x, first):
+    # views of arguments and of a tuple's arrays, a call: all borrowed, nothing allocated. The
+    # array chosen by a branch lives on through the loop: a count through a phi, which the
+    # pruning cannot match (it keeps 4 increments and 4 decrements here without the elision)
+    u, w = pair
+    v = u if first else w
+    head = x[: x.shape[0] // 2]
+    acc = 0.0
+    for i in range(head.shape[0]):
+        p2, p3, d2, d3, dd2, dd3 = phi_functions(head[i])
+        acc += p2 * v[i] + w[i]
+    return acc
+
+
+@njit(cache=False)
+def _allocator(x):
+    tmp = np.empty(x.shape[0])  # a temporary: its count must fall to zero here
+    for i in range(x.shape[0]):
+        tmp[i] = 2.0 * x[i]
+    return tmp.sum()
+
+
+@njit(cache=False)
+def _view_of(x):
+    return x[1:]  # the returned view holds a reference to x's memory
+
+
+def _own_definition(dispatcher, name):
+    ir = next(iter(dispatcher.inspect_llvm().values()))
+    own = []
+    inside = False
+    for line in ir.splitlines():
+        if line.startswith("define"):
+            inside = name in line and "cpython" not in line
+        elif inside:
+            own.append(line)
+    assert own, "the kernel's own definition is in its module"
+    return "\n".join(own)
 
 
 def test_numpy_error_model():
@@ -71,15 +123,51 @@ def test_a_kernel_calling_a_kernel_counts_no_references():
     _driver(a, b, c)
     expected = np.array([phi_functions(1e-3)[0] + phi_functions(1e-3)[3]] * 4)
     np.testing.assert_allclose(a, expected, rtol=1e-15)  # same arithmetic, rounding only
-    ir = next(iter(_calls_kernel.inspect_llvm().values()))
-    own = []
-    inside = False
-    for line in ir.splitlines():
-        if line.startswith("define"):
-            inside = "_calls_kernel" in line and "cpython" not in line
-        elif inside:
-            own.append(line)
-    assert own, "the kernel's own definition is in its module"
+    own = _own_definition(_calls_kernel, "_calls_kernel")
+    assert "NRT_decref" in own  # the temporary's count: not elided
     # exact count: every argument count pair is pruned once propagation is marked (3 array
     # arguments: 3 increments and 3 decrements without the marking)
-    assert len(re.findall(r"call void @NRT_incref", "\n".join(own))) == 0
+    assert len(re.findall(r"call void @NRT_incref", own)) == 0
+
+
+def _stats():
+    _nrt.memsys_enable_stats()  # (off by default; counts from here on)
+    s = rtsys.get_allocation_stats()
+    return s.alloc, s.free, s.mi_alloc, s.mi_free
+
+
+def test_borrowing_kernel_counts_nothing_and_keeps_its_arguments_intact():
+    assert _jit.COUNTS_ELIDED  # the patch applies to this Numba
+    u, w, x = np.arange(4.0), np.ones(4), np.full(8, 1e-3)
+    expected = sum(phi_functions(1e-3)[0] * u[i] + 1.0 for i in range(4))
+    assert _borrower((u, w), x, True) == pytest.approx(expected, rel=1e-14)  # rounding only
+    own = _own_definition(_borrower, "_borrower")
+    assert "NRT_incref" not in own and "NRT_decref" not in own  # elided: a borrower
+    refs = [sys.getrefcount(a) for a in (u, w, x)]
+    before = _stats()
+    for _ in range(1000):
+        _borrower((u, w), x, True)
+    assert [sys.getrefcount(a) for a in (u, w, x)] == refs  # exact: Python's own counts unchanged
+    after = _stats()
+    # exact: every allocation of the calls (the unboxed arguments' wrappers) was freed again
+    assert after[0] - before[0] == after[1] - before[1] and after[2] - before[2] == after[3] - before[3]
+
+
+def test_allocating_kernel_keeps_its_counts_and_frees_its_temporaries():
+    x = np.arange(5.0)
+    assert _allocator(x) == 20.0
+    assert "NRT_decref" in _own_definition(_allocator, "_allocator")  # not a borrower: counted
+    before = _stats()
+    for _ in range(100):
+        _allocator(x)
+    after = _stats()
+    assert after[0] - before[0] >= 100  # each call allocated its temporary
+    assert after[0] - before[0] == after[1] - before[1]  # exact: and freed it
+
+
+def test_returned_view_keeps_its_memory_alive():
+    v = _view_of(np.arange(5.0))  # the only reference to the input is the view's
+    gc.collect()
+    clobber = [np.full(5, -1.0) for _ in range(100)]  # reuse of freed memory would show here
+    np.testing.assert_array_equal(v, [1.0, 2.0, 3.0, 4.0])
+    assert len(clobber) == 100

@@ -72,3 +72,101 @@ def _mark_propagated_errors() -> bool:
 
 #: whether error propagation is marked for reference-count pruning (see above)
 PROPAGATION_MARKED = _mark_propagated_errors()
+
+_COUNTING = ("NRT_incref", "NRT_decref")
+
+
+def _holds_pointer(ty) -> bool:
+    """Whether the LLVM type ``ty`` is or contains a pointer (a reference the caller would own)."""
+    from llvmlite import ir
+
+    if isinstance(ty, ir.PointerType):
+        return True
+    if isinstance(ty, (ir.LiteralStructType, ir.IdentifiedStructType)):
+        return any(_holds_pointer(t) for t in ty.elements)
+    if isinstance(ty, ir.ArrayType):
+        return _holds_pointer(ty.element)
+    return False
+
+
+def borrows_only(function) -> bool:
+    """Whether the lowered LLVM function ``function`` (llvmlite.ir) only borrows references.
+
+    True when it allocates nothing through Numba's runtime and none of its calls hands it a
+    reference of its own: every call other than the counting functions and LLVM intrinsics
+    returns no pointer-bearing value and, for Numba's calling convention (a return slot as the
+    first argument), its slot holds no pointer-bearing value other than a bare ``i8*`` (how
+    Numba returns ``None``).
+    """
+    from llvmlite import ir
+
+    for block in function.blocks:
+        for ins in block.instructions:
+            if not isinstance(ins, ir.CallInstr):
+                continue
+            name = getattr(ins.callee, "name", "") if isinstance(ins.callee, ir.Function) else ""
+            if name in _COUNTING or name.startswith("llvm."):
+                continue
+            if name.startswith("NRT_"):
+                return False  # allocation or other runtime call
+            if _holds_pointer(ins.type):
+                return False
+            if name.startswith("_ZN") or not name:
+                # Numba's convention: status = f(return slot, exception slot, args...); a call
+                # through a pointer (no name) is judged the same way, conservatively
+                if ins.args:
+                    slot = ins.args[0].type
+                    if isinstance(slot, ir.PointerType):
+                        inner = slot.pointee
+                        if not (isinstance(inner, ir.PointerType) and inner.pointee == ir.IntType(8)) \
+                                and _holds_pointer(inner):
+                            return False
+    return True
+
+
+def _elide_counts_in_borrowers() -> bool:
+    """Drop the reference counts of compiled functions that only borrow references.
+
+    Numba counts a reference up whenever a variable takes an array (an argument bound to a new
+    name, a view such as ``x[:n]``, an element of a tuple of arrays) and down when the variable
+    dies; llvmlite's pruning removes only the pairs it can match within simple control flow. In a
+    function that allocates nothing and receives no reference from its calls (:func:`borrows_only`)
+    and whose result holds no reference, every such count is matched by its opposite on every
+    path, and no count can reach zero inside the call: each array it sees belongs to (or is a
+    view into an array held by) its caller for the whole call. Its counting calls are then
+    removed when it is lowered. Functions that allocate, or return arrays, keep them all.
+    Returns whether the patch applied.
+    """
+    try:
+        from numba.core import lowering
+        from llvmlite import ir
+    except ImportError:  # pragma: no cover - llvmlite ships with numba
+        return False
+    base = getattr(lowering, "BaseLower", None)
+    original = getattr(base, "lower_normal_function", None)
+    if original is None or getattr(original, "_piezowing_elides", False):
+        return original is not None
+
+    def lower_normal_function(self, fndesc):
+        original(self, fndesc)
+        try:
+            holds = self.context.data_model_manager[fndesc.restype].contains_nrt_meminfo()
+        except Exception:  # unknown model: leave the function as it is
+            return
+        function = self.function
+        if holds or not borrows_only(function):
+            return
+        for block in function.blocks:
+            kept = [ins for ins in block.instructions
+                    if not (isinstance(ins, ir.CallInstr) and isinstance(ins.callee, ir.Function)
+                            and ins.callee.name in _COUNTING)]
+            if len(kept) != len(block.instructions):
+                block.instructions[:] = kept
+
+    lower_normal_function._piezowing_elides = True
+    base.lower_normal_function = lower_normal_function
+    return True
+
+
+#: whether borrowing functions are compiled without reference counts (see above)
+COUNTS_ELIDED = _elide_counts_in_borrowers()

@@ -136,8 +136,8 @@ def _python_functions():
     params = genalpha._MARCH_PARAMETERS
     direct = njit(genalpha._march)  # typed by its arguments: the callees are called directly
     src = (f"def march({', '.join(params)}):\n"
-           f"    return _direct(evaluate, step_mass_into, schur_parts, {', '.join(params)})\n")
-    scope = {"_direct": direct, "evaluate": system.evaluate, "step_mass_into": system.step_mass_into,
+           f"    return _direct(evaluate_into, step_mass_into, schur_parts, {', '.join(params)})\n")
+    scope = {"_direct": direct, "evaluate_into": system.evaluate_into, "step_mass_into": system.step_mass_into,
              "schur_parts": genalpha.schur_parts}
     exec(src, scope)  # a function of the loop's own arguments: pycc exports fixed parameter lists
     return {

@@ -772,7 +772,19 @@ def evaluate(x, v, a, t, lf, sa, S, j1, cx, cv, ca, xscale, skip_ext, pw, ws):
     """The system's compiled evaluation: the residual and, on request, tangent columns and powers.
 
     Returns the residual ``r(X, V, A, t)`` with external loads (and prescribed voltages) scaled
-    by ``lf``.
+    by ``lf``: a row of the workspace ``ws`` (:func:`evaluate_into` does the work and returns
+    nothing, for compiled callers: a function that returns no array is compiled without
+    reference counts, see :mod:`piezowing._jit`). The arguments are those of
+    :func:`evaluate_into`.
+    """
+    evaluate_into(x, v, a, t, lf, sa, S, j1, cx, cv, ca, xscale, skip_ext, pw, ws)
+    return ws[5][0]
+
+
+@njit(cache=True)
+def evaluate_into(x, v, a, t, lf, sa, S, j1, cx, cv, ca, xscale, skip_ext, pw, ws):
+    """:func:`evaluate` without the return value: the residual ``r(X, V, A, t)``, external loads
+    (and prescribed voltages) scaled by ``lf``, goes into ``ws[5][0]``.
 
     * ``j1 > 0``: also columns ``0:j1`` of the tangent ``cx dr/dX + cv dr/dV + ca dr/dA`` into
       ``S`` by one-sided differences of the residual (O(ne) each, so O(ne^2) in all);
@@ -789,8 +801,8 @@ def evaluate(x, v, a, t, lf, sa, S, j1, cx, cv, ca, xscale, skip_ext, pw, ws):
 
     ``ws``: the arrays it works in (:func:`evaluation_workspace`, sized for the model and for
     ``n`` unknowns; the step loops keep one, Python callers make one: :func:`workspace`). The
-    kinematics in it are recomputed from the root on every call. The returned residual is a row
-    of ``ws``: the next call with the same ``ws`` overwrites it.
+    kinematics in it are recomputed from the root on every call. The residual is a row of
+    ``ws``: the next call with the same ``ws`` overwrites it.
     """
     ne = sa.lengths.shape[0]
     ns = 4 * ne
@@ -858,30 +870,32 @@ def evaluate(x, v, a, t, lf, sa, S, j1, cx, cv, ca, xscale, skip_ext, pw, ws):
         ap[j] = a[j]
         for i in range(S.shape[0]):
             S[i, j] = (rp[i] - r0[i]) / h
-    return r0
 
 
 @njit(cache=True, inline="always")
 def evaluate_residual(ev, x, v, a, t, lf, sa, S0, e0, ws):
-    """:func:`evaluate` (passed as ``ev``) in its residual-only mode, for compiled callers.
+    """:func:`evaluate_into` (passed as ``ev``) in its residual-only mode, for compiled callers;
+    returns the residual (a row of ``ws``).
 
-    ``ev`` is :func:`evaluate` itself, or a first-class function of its signature
+    ``ev`` is :func:`evaluate_into` itself, or a first-class function of its signature
     (:func:`evaluate_function_type`) through which the fixed-step loop calls it without holding
     a copy of its code (see :func:`piezowing.solvers.genalpha.march`).
 
     ``S0`` (0 x 0) and ``e0`` (length 0) are placeholder arrays the caller allocates once. The
     mode arguments are formed at run time here: literal constants passed from compiled code
-    would compile another specialization of :func:`evaluate` (first-run compile time;
+    would compile another specialization of :func:`evaluate_into` (first-run compile time;
     ``tests/test_compile_specializations.py``). Inlined: no kernel of its own (a kernel taking
-    ``evaluate`` itself as an argument could not be cached: the dispatcher is a dynamic global).
+    ``evaluate_into`` itself as an argument could not be cached: the dispatcher is a dynamic
+    global).
     """
     n = x.shape[0]
-    return ev(x, v, a, t, lf, sa, S0, n - n, 0.0, 0.0, 0.0, e0, n < 0, e0, ws)
+    ev(x, v, a, t, lf, sa, S0, n - n, 0.0, 0.0, 0.0, e0, n < 0, e0, ws)
+    return ws[5][0]
 
 
 @njit(cache=True, inline="always")
 def evaluate_energies(ev, x, v, a, t, sa, S0, e0, pw, ws):
-    """:func:`evaluate` in its energies-only mode (see :func:`evaluate_residual`): ``pw`` gets
+    """:func:`evaluate_into` in its energies-only mode (see :func:`evaluate_residual`): ``pw`` gets
     (kinetic, strain, electric_stored, p_ext, p_damp, p_load, p_source) at (X, V, A)."""
     n = x.shape[0]
     ev(x, v, a, t, 1.0, sa, S0, -1 - (n - n), 0.0, 0.0, 0.0, e0, n < 0, pw, ws)
@@ -899,16 +913,24 @@ def evaluate_signature(sa_type):
     Numba type ``sa_type`` (the step loop's function type and the ahead-of-time export)."""
     f8 = types.float64
     v1 = types.float64[::1]
-    return v1(v1, v1, v1, f8, f8, sa_type, types.float64[:, ::1], types.int64, f8, f8, f8, v1, types.boolean, v1,
-              WORKSPACE_TYPE)
+    return v1(*evaluate_into_signature(sa_type).args)
+
+
+def evaluate_into_signature(sa_type):
+    """The Numba signature of :func:`evaluate_into` (:func:`evaluate_signature`, returning
+    nothing)."""
+    f8 = types.float64
+    v1 = types.float64[::1]
+    return types.none(v1, v1, v1, f8, f8, sa_type, types.float64[:, ::1], types.int64, f8, f8, f8, v1, types.boolean,
+                      v1, WORKSPACE_TYPE)
 
 
 def evaluate_function_type(sa_type):
-    """The Numba first-class function type of :func:`evaluate` (:func:`evaluate_signature`):
-    compiled callers that receive ``evaluate`` as an argument of this type call its compiled code
-    through a pointer instead of linking (and re-optimizing) a copy of it and of the whole
-    kinematics into their own code."""
-    return types.FunctionType(evaluate_signature(sa_type))
+    """The Numba first-class function type of :func:`evaluate_into`
+    (:func:`evaluate_into_signature`): compiled callers that receive ``evaluate_into`` as an
+    argument of this type call its compiled code through a pointer instead of linking (and
+    re-optimizing) a copy of it and of the whole kinematics into their own code."""
+    return types.FunctionType(evaluate_into_signature(sa_type))
 
 
 def residual(x, v, a, t, lf, sa):
@@ -983,10 +1005,10 @@ def tangent_central(x, v, a, t, lf, which, xscale, sa):
         else:
             ap[j] += h
             am[j] -= h
-        r = evaluate_residual(evaluate, xp, vp, ap, t, lf, sa, S0, e0, ws)
+        r = evaluate_residual(evaluate_into, xp, vp, ap, t, lf, sa, S0, e0, ws)
         for i in range(n):
             rp[i] = r[i]  # the next call overwrites r (a row of ws)
-        rm = evaluate_residual(evaluate, xm, vm, am, t, lf, sa, S0, e0, ws)
+        rm = evaluate_residual(evaluate_into, xm, vm, am, t, lf, sa, S0, e0, ws)
         for i in range(n):
             S[i, j] = (rp[i] - rm[i]) / (2.0 * h)
     return S

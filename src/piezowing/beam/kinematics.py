@@ -315,25 +315,27 @@ def inertial_forces(Hdd, lengths, mass_sec):
 
 @njit(cache=True, no_cpython_wrapper=True, no_cfunc_wrapper=True)
 def inertial_forces_into(Hdd, lengths, mass_sec, F):
-    """:func:`inertial_forces` into ``F`` (3 ne, 4, 3; every entry written), allocating only
-    three 4 x 3 scratch arrays."""
+    """:func:`inertial_forces` into ``F`` (3 ne, 4, 3; every entry written); allocates nothing
+    (the products ``M_s hddot`` of the three nodes, formed as :func:`mm43_into` forms them, are
+    kept in registers)."""
     ne = lengths.shape[0]
-    X0 = np.empty((4, 3))
-    X1 = np.empty((4, 3))
-    X2 = np.empty((4, 3))
     for e in range(ne):
         c = lengths[e] / 12.0
         c2 = 2 * c
         c4 = 4 * c
         Ms = mass_sec[e]
-        mm43_into(Ms, Hdd[3 * e], X0)
-        mm43_into(Ms, Hdd[3 * e + 1], X1)
-        mm43_into(Ms, Hdd[3 * e + 2], X2)
+        H0 = Hdd[3 * e]
+        H1 = Hdd[3 * e + 1]
+        H2 = Hdd[3 * e + 2]
         for i in range(4):
+            a0 = Ms[i, 0]
+            a1 = Ms[i, 1]
+            a2 = Ms[i, 2]
+            a3 = Ms[i, 3]
             for j in range(3):
-                x0 = X0[i, j]
-                x1 = X1[i, j]
-                x2 = X2[i, j]
+                x0 = a0 * H0[0, j] + a1 * H0[1, j] + a2 * H0[2, j] + a3 * H0[3, j]
+                x1 = a0 * H1[0, j] + a1 * H1[1, j] + a2 * H1[2, j] + a3 * H1[3, j]
+                x2 = a0 * H2[0, j] + a1 * H2[1, j] + a2 * H2[2, j] + a3 * H2[3, j]
                 F[3 * e, i, j] = c2 * x0 + c * x1
                 F[3 * e + 1, i, j] = c * x0 + c4 * x1 + c * x2
                 F[3 * e + 2, i, j] = c * x1 + c2 * x2

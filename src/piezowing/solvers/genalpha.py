@@ -32,7 +32,7 @@ from piezowing._jit import njit
 
 from .. import aot as _aot
 
-from ..system import (evaluate, evaluate_energies, evaluate_function_type, evaluate_residual, evaluation_workspace,
+from ..system import (evaluate_energies, evaluate_into, evaluate_function_type, evaluate_residual, evaluation_workspace,
                       step_mass_into)
 
 
@@ -280,7 +280,7 @@ def _newton(x1, v1, a1, t1, cx, cv, Sinv, atol, rtol, vref, max_iter, contractio
     improved = False
     its = max_iter
     for it in range(max_iter):
-        r = evaluate_residual(evaluate, x1, v1, a1, t1, 1.0, sa, S0, e0, ws)
+        r = evaluate_residual(evaluate_into, x1, v1, a1, t1, 1.0, sa, S0, e0, ws)
         want_w = broyden and it > 0
         broyden_pass(Sinv, u, w, pending, r, s_old, g, wn, want_w)
         pending = n < 0
@@ -444,10 +444,16 @@ def lu_factor_into(A, piv):
     The pivot row is copied into a scratch row before the update of the rows below it, so the
     update loop reads an array it does not write: 12.3 -> 6.0 us at n = 40 (the package's
     NUMBA_OPT=1, best of 9; the same factors bit for bit) against four rows per pass over a
-    pivot row read from ``A`` itself.
+    pivot row read from ``A`` itself. The scratch row is allocated here: the step loop calls
+    :func:`lu_factor_scratch_into` with one of its own.
     """
+    return lu_factor_scratch_into(A, piv, np.empty(A.shape[0]))
+
+
+@njit(cache=True, no_cpython_wrapper=True, no_cfunc_wrapper=True, fastmath={"contract"})
+def lu_factor_scratch_into(A, piv, rc):
+    """:func:`lu_factor_into` with the scratch row ``rc`` (length n) given: allocates nothing."""
     n = A.shape[0]
-    rc = np.empty(n)
     for c in range(n):
         p = c
         mx = abs(A[c, c])
@@ -777,6 +783,7 @@ def _march(ev, mass_fn, schur_fn, x, v, a, at, t, h, n_steps, out_every, am, af,
     Mnow = np.empty_like(Mref)
     Sold = np.empty((n, ns))
     piv = np.empty(ns, dtype=np.int64)
+    rc_lu = np.empty(ns)  # the LU's scratch row
     env_Di = np.zeros((n - ns, 2), dtype=np.int64)
     env_BDi = np.zeros((ns, 2), dtype=np.int64)
     env_DiC = np.zeros((n - ns, 2), dtype=np.int64)
@@ -876,7 +883,7 @@ def _march(ev, mass_fn, schur_fn, x, v, a, at, t, h, n_steps, out_every, am, af,
                 # the step's matrix, factored for this step and the next ones
                 _step_matrix(Zref, Mnow, Mref, DiC, beta_s, delta_s, moved, LU, DiCs, dG)
                 mass_due = False
-                if not lu_factor_into(LU, piv):
+                if not lu_factor_scratch_into(LU, piv, rc_lu):
                     if need_refresh_now:
                         return 1, step, t, i_out, n_refresh, n_iter_total
                     need_refresh = True  # not a failure yet: the retry refreshes the tangent
@@ -921,7 +928,7 @@ def _march_jit(*args):
     """The JIT-compiled fixed-step loop :func:`_march` on ``args`` (its arguments after the
     functions); :data:`march` calls it where no ahead-of-time loop takes the arguments.
 
-    The loop receives :func:`~piezowing.system.evaluate`, the analytic mass columns
+    The loop receives :func:`~piezowing.system.evaluate_into`, the analytic mass columns
     (:func:`~piezowing.system.step_mass_into`) and the Schur blocks (:func:`schur_parts`)
     as first-class functions (:func:`_march_function_types`) and calls their compiled code
     through pointers: the loop's own compiled code then holds no copy of them (nor of the
@@ -938,12 +945,12 @@ def _march_jit(*args):
     if kernel is None:
         kernel = njit(_march_function_types(key) + key, cache=True, no_cfunc_wrapper=True)(_march)
         _MARCH_KERNELS[key] = kernel
-    return kernel(evaluate, step_mass_into, schur_parts, *args)
+    return kernel(evaluate_into, step_mass_into, schur_parts, *args)
 
 
 def _march_function_types(key):
     """First-class function types of the kernels :func:`_march` calls through pointers
-    (:func:`~piezowing.system.evaluate`, :func:`~piezowing.system.step_mass_into`,
+    (:func:`~piezowing.system.evaluate_into`, :func:`~piezowing.system.step_mass_into`,
     :func:`schur_parts`), for the loop's argument types ``key``."""
     arg = dict(zip(_MARCH_PARAMETERS, key))
     sa_type = arg["sa"]
@@ -1019,7 +1026,7 @@ def march_adaptive(x, v, a, at, t, h, t_stop, am, af, beta, gamma, rtol, max_ite
         v1 = v + h * (1.0 - gamma) * at + h * gamma * at1
         if h_tan != h:
             # n < 0: a runtime False (a literal argument would compile a second specialization)
-            evaluate(x1, v1, a1, t1, 1.0, sa, S, n, cx, cv, 1.0, xscale, n < 0, np.empty(0), ws)
+            evaluate_into(x1, v1, a1, t1, 1.0, sa, S, n, cx, cv, 1.0, xscale, n < 0, np.empty(0), ws)
             if not inverse_into(S, Sinv, work):
                 return 1, steps, t, i_out, h, n_rej, n_iter_total
             h_tan = h
@@ -1055,7 +1062,7 @@ def march_adaptive(x, v, a, at, t, h, t_stop, am, af, beta, gamma, rtol, max_ite
             if not math.isfinite(x[i]) or not math.isfinite(v[i]):
                 return 2, steps, t, i_out, h, n_rej, n_iter_total
         # e_rtol > 0 (validated): a run-time True, a literal would compile another specialization
-        i_out = _record(evaluate, x, v, a, t, h, W, p_prev, sa, out_t, out_x, out_v, out_a, out_e, i_out, True,
+        i_out = _record(evaluate_into, x, v, a, t, h, W, p_prev, sa, out_t, out_x, out_v, out_a, out_e, i_out, True,
                         e_rtol > 0.0, ws, pw, S0, e0)
         h = max(dt_min, min(dt_max, h * fac))
     return 0, steps, t, i_out, h, n_rej, n_iter_total
