@@ -86,6 +86,10 @@ def lco_case(U, n_elements=10, n_inflow=6):
                        "aerodynamics.n_inflow_states": n_inflow})
 
 
+#: runs of the 100 s limit cycle; the table shows the fastest
+LCO_REPEATS = 3
+
+
 def timed_run(sa, x0, v0, t_end, dt, rtol=None):
     """The case's integrator (rho_inf 0.9) with the library's Newton defaults unless ``rtol`` is given."""
     newton = NewtonSettings() if rtol is None else NewtonSettings(rtol=rtol)
@@ -202,8 +206,12 @@ def main():
     x0, v0 = st.x.copy(), st.v.copy()
     v0[2:40:4] = 0.05
     timed_run(sa, x0, v0, 0.01, 1e-3)  # warm
-    r = timed_run(sa, x0, v0, T, 1e-3)
+    # best of LCO_REPEATS: the machine's speed drifts by up to ~1.5x within minutes, and other
+    # tenants only ever add time (every wall is kept in the JSON; the states are the same)
+    runs = [timed_run(sa, x0, v0, T, 1e-3) for _ in range(1 if q else LCO_REPEATS)]
+    r = min(runs, key=lambda run: run.wall_s)
     ref = reference_comparison(sa, x0, v0, 0.02 if q else 0.2, 1e-3)
+    ref["wall_s_every_run"] = [run.wall_s for run in runs]
     rows.append(row(f"limit cycle with harvesting, {T:g} s", r, T, ref))
     # 2. gust run (strong Dryden at 20 km, 18 m/s)
     from piezowing.studies.gusts import seed_gust_case
@@ -296,7 +304,7 @@ def main():
                   "matched_tip_error_m", "accuracy_matched", "speedup_at_matched_accuracy",
                   "speedup_at_matched_accuracy_with_energy_balance", "flutter_speed_m_s",
                   "parallel_over_serial",
-                  "cold_parallel_over_serial", "cluster_start_s", "f1_hz"):
+                  "cold_parallel_over_serial", "cluster_start_s", "f1_hz", "wall_s_every_run"):
             if k in d:
                 print(f"{'':45s} {k} = {d[k]}")
     print("scaling (time per step):")

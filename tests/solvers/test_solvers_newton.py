@@ -193,11 +193,12 @@ def test_lu_factor_and_solve_against_numpy():
 
 
 def test_schur_solve_equals_the_dense_solve():
-    """Schur-complement solve (strain block by LU, block-diagonal first-order block, row
-    envelopes) against numpy on a matrix with the tangent's structure."""
+    """Schur-complement solve (strain block by LU, block-diagonal first-order block with row
+    envelopes, B D^-1 and D^-1 C by columns) against numpy on a matrix with the tangent's
+    structure."""
     from numba import njit
 
-    from piezowing.solvers.genalpha import lu_factor_into, row_envelopes, schur_parts, schur_solve_into
+    from piezowing.solvers.genalpha import lu_factor_into, row_envelopes, schur_parts, schur_solve_columns_into
 
     @njit
     def solve(S, ns, r, dM):
@@ -209,13 +210,11 @@ def test_schur_solve_equals_the_dense_solve():
         LU = Z + dM  # the step's moved mass block enters the Schur complement only
         piv = np.empty(ns, np.int64)
         ok = ok and lu_factor_into(LU, piv)
-        e1, e2, e3 = np.zeros((m, 2), np.int64), np.zeros((m, 2), np.int64), np.zeros((ns, 2), np.int64)
+        e1 = np.zeros((m, 2), np.int64)
         row_envelopes(Di, e1)
-        row_envelopes(DiC, e2)
-        row_envelopes(BDi, e3)
         g = np.empty(n)
-        schur_solve_into(r, ns, LU, piv, Di, BDi, DiC, e1, e2, e3, g)
-        return ok, g, e3
+        schur_solve_columns_into(r, ns, LU, piv, Di, np.ascontiguousarray(BDi.T), np.ascontiguousarray(DiC.T), e1, g)
+        return ok, g, e1
 
     rng = np.random.default_rng(2)
     ns, nb, nblk = 12, 4, 3  # strains, and three 4 x 4 first-order blocks
@@ -229,9 +228,10 @@ def test_schur_solve_equals_the_dense_solve():
     S[8:ns, ns:ns + nb] = 0.0  # nor do the outboard strains see the first strip
     dM = 0.1 * rng.standard_normal((ns, ns))
     r = rng.standard_normal(n)
-    ok, g, env_BDi = solve(S, ns, r, dM)
+    ok, g, env_Di = solve(S, ns, r, dM)
     assert ok
-    assert (env_BDi[8:, 0] == nb).all() and (env_BDi[:8, 0] == 0).all()  # the envelope skips that block
+    # D^-1's row envelopes are its diagonal blocks
+    assert [tuple(e) for e in env_Di] == [(k * nb, (k + 1) * nb) for k in range(nblk) for _ in range(nb)]
     S2 = S.copy()
     S2[:ns, :ns] += dM
     ref = np.linalg.solve(S2, r)
@@ -381,11 +381,11 @@ def test_step_matrix_is_the_schur_complement_of_the_moved_tangent(circuit):
     step_mass_into(x2[:ns].copy(), sa, Mnow)
     beta_s = np.zeros((nst, ns))
     delta_s = np.zeros((nst, n - ns))
-    env = np.zeros((n - ns, 2), dtype=np.int64)
-    _inflow_directions(BDi, Di, sa, ns, npo + nrl, beta_s, delta_s, env)
+    _inflow_directions(BDi, Di, sa, ns, npo + nrl, beta_s, delta_s)
     Z = np.empty((ns, ns))
-    DiCs = np.empty_like(DiC)
-    _step_matrix(Zref, Mnow, Mref, DiC, beta_s, delta_s, True, Z, DiCs, np.empty((nst, ns)))
+    DiCsT = np.empty((ns, n - ns))  # D^-1 C by columns, as the loop keeps it
+    _step_matrix(Zref, Mnow, Mref, np.ascontiguousarray(DiC.T), beta_s, delta_s, True, Z, DiCsT, np.empty((nst, ns)))
+    DiCs = DiCsT.T
     # the same matrices by another order of sums: round-off of the Schur products (1.2e-12 /
     # 1.6e-12 of the largest entry of Z, 4.5e-13 / 3.2e-13 of D^-1 C measured); the stored Z
     # and D^-1 C without the move are 3.2e-2 / 3.1e-2 off, so the checks see the move

@@ -610,35 +610,54 @@ def row_envelopes(A, env):
         env[i, 1] = hi
 
 
-@njit(cache=True, no_cpython_wrapper=True, no_cfunc_wrapper=True, fastmath={"reassoc", "contract"})
-def schur_solve_into(r, ns, LU, piv, Di, BDi, DiC, env_Di, env_DiC, env_BDi, g):
-    """g = S^-1 r by the Schur complement: g1 = Z^-1 (r1 - B D^-1 r2), g2 = D^-1 r2 - D^-1 C g1.
+@njit(cache=True, no_cpython_wrapper=True, no_cfunc_wrapper=True)
+def schur_solve_columns_into(r, ns, LU, piv, Di, BDiT, DiCT, env_Di, g):
+    """g = S^-1 r by the Schur complement: g1 = Z^-1 (r1 - B D^-1 r2), g2 = D^-1 r2 - D^-1 C g1,
+    with ``Z`` factored (``LU``, ``piv``), ``Di = D^-1`` (block diagonal: a block per strip and one
+    for the circuits; its rows' nonzero envelopes ``env_Di``, :func:`row_envelopes`), and
+    ``B D^-1`` and ``D^-1 C`` stored by columns: ``BDiT`` is ``(B D^-1)^T`` (m x ns) and ``DiCT``
+    ``(D^-1 C)^T`` (ns x m).
 
-    The products with ``Di`` (block diagonal: a block per strip and one for the circuits),
-    ``DiC`` (a strip sees the strains upstream of it) and ``BDi`` (a strain sees the strips
-    outboard of it, and its port) run over their rows' nonzero envelopes (:func:`row_envelopes`;
-    on the seed wing 1645 of ``BDi``'s 2800 entries).
+    Both products run as column updates (``g1 -= (B D^-1)[:, j] r2[j]``, ``g2 -= (D^-1 C)[:,
+    j] g1[j]``) over contiguous rows, which LLVM vectorizes without reassociating anything: each
+    entry still sums its terms in column order. Dense: the zeros outside the row envelopes cost
+    multiply-adds that change nothing (2 x 2800 against 1645 + 1540 on the seed wing), and
+    the whole solve is still faster than the envelope rows' short dot products it replaces
+    (docs/performance.md, twelfth round).
     """
     n = r.shape[0]
     m = n - ns
     for i in range(ns):
-        acc = r[i]
-        for j in range(env_BDi[i, 0], env_BDi[i, 1]):
-            acc -= BDi[i, j] * r[ns + j]
-        g[i] = acc
+        g[i] = r[i]
+    for j in range(m):
+        rj = r[ns + j]
+        col = BDiT[j]
+        for i in range(ns):
+            g[i] -= col[i] * rj
     lu_solve_into(LU, piv, g[:ns])
     for i in range(m):
         acc = 0.0
         for j in range(env_Di[i, 0], env_Di[i, 1]):
             acc += Di[i, j] * r[ns + j]
-        for j in range(env_DiC[i, 0], env_DiC[i, 1]):
-            acc -= DiC[i, j] * g[j]
         g[ns + i] = acc
+    for j in range(ns):
+        gj = g[j]
+        col = DiCT[j]
+        for i in range(m):
+            g[ns + i] -= col[i] * gj
+
+
+@njit(cache=True, inline="always")  # glue: inlined into march
+def _transpose_into(A, AT):
+    """AT = A^T (explicit loops: an array expression would be a compiled kernel of its own)."""
+    for i in range(A.shape[0]):
+        for j in range(A.shape[1]):
+            AT[j, i] = A[i, j]
 
 
 @njit(cache=True, inline="always")  # glue: inlined so its callees are optimized once, in march
-def _newton_schur(ev, x1, v1, a1, t1, cx, cv, ns, LU, piv, Di, BDi, DiC, env_Di, env_DiC, env_BDi, atol, rtol, vref,
-                  max_iter, contraction, kappa, sa, ws, S0, e0, g):
+def _newton_schur(ev, x1, v1, a1, t1, cx, cv, ns, LU, piv, Di, BDiT, DiCT, env_Di, atol, rtol, vref, max_iter,
+                  contraction, kappa, sa, ws, S0, e0, g):
     """Modified Newton on A_{n+1} in place with the Schur-complement solve of the step's tangent
     (see :func:`march`). Returns (converged, iterations, improved) as :func:`_newton`. ``S0``,
     ``e0`` (the placeholders of :func:`~piezowing.system.evaluate_residual`) and ``g`` (length n)
@@ -650,7 +669,7 @@ def _newton_schur(ev, x1, v1, a1, t1, cx, cv, ns, LU, piv, Di, BDi, DiC, env_Di,
     its = max_iter
     for it in range(max_iter):
         r = evaluate_residual(ev, x1, v1, a1, t1, 1.0, sa, S0, e0, ws)
-        schur_solve_into(r, ns, LU, piv, Di, BDi, DiC, env_Di, env_DiC, env_BDi, g)
+        schur_solve_columns_into(r, ns, LU, piv, Di, BDiT, DiCT, env_Di, g)
         # the increment overwrites g (the next iteration solves into it again)
         err = _apply_increment(g, x1, v1, a1, cx, cv, atol, rtol, vref, g)
         if it == 0:
@@ -666,11 +685,10 @@ def _newton_schur(ev, x1, v1, a1, t1, cx, cv, ns, LU, piv, Di, BDi, DiC, env_Di,
 
 
 @njit(cache=True, inline="always")  # glue: inlined into march
-def _inflow_directions(BDi, Di, sa, ns, i_strip, beta_s, delta_s, env_DiC):
+def _inflow_directions(BDi, Di, sa, ns, i_strip, beta_s, delta_s):
     """``beta_s[e] = B D^-1 u_e`` and ``delta_s[e] = D^-1 u_e`` for the inflow gradient direction
-    ``u_e`` of strip ``e`` (``b_e c`` in its inflow rows, zero elsewhere), and the envelopes of
-    ``D^-1 C`` widened to the strains that strip ``e``'s rows can reach (its own element and the
-    ones upstream), which the step's updates of ``C`` fill (see :func:`_step_matrix`)."""
+    ``u_e`` of strip ``e`` (``b_e c`` in its inflow rows, zero elsewhere), which the step's
+    updates of ``Z`` and ``D^-1 C`` use (see :func:`_step_matrix`)."""
     nst = beta_s.shape[0]
     N = sa.infl_b.shape[0]
     m = Di.shape[0]
@@ -687,29 +705,27 @@ def _inflow_directions(BDi, Di, sa, ns, i_strip, beta_s, delta_s, env_DiC):
             for k in range(N):
                 acc += Di[r, c0 + k] * sa.infl_c[k]
             delta_s[e, r] = b * acc
-            if acc != 0.0:
-                env_DiC[r, 0] = 0
-                env_DiC[r, 1] = max(env_DiC[r, 1], 4 * (e + 1))
 
 
 @njit(cache=True, inline="always")  # glue: inlined into march
-def _step_matrix(Zref, Mnow, Mref, DiC, beta_s, delta_s, moved, Z, DiCs, dG):
-    """The step's Schur complement ``Z`` and ``D^-1 C`` (``DiCs``) with the strain-acceleration
-    columns moved from the stored tangent's (``Mref``) to this configuration's (``Mnow``, both
-    from :func:`~piezowing.system.step_mass_into`): ``Z = Zref + dM - sum_e beta_e dG_e``,
-    ``DiCs = DiC + sum_e delta_e dG_e`` (``dM``, ``dG``: the strain block's and the inflow
-    rows' changes; the first-order block ``D`` and ``B`` stay those of the stored tangent).
-    Strip ``e``'s gradient reaches the strains of elements ``0..e`` only (``4 (e + 1)``). ``dG``
-    (n_strip x ns): the caller's scratch."""
+def _step_matrix(Zref, Mnow, Mref, DiCT, beta_s, delta_s, moved, Z, DiCsT, dG):
+    """The step's Schur complement ``Z`` and ``D^-1 C`` (by columns: ``DiCsT`` = its transpose)
+    with the strain-acceleration columns moved from the stored tangent's (``Mref``) to this
+    configuration's (``Mnow``, both from :func:`~piezowing.system.step_mass_into`):
+    ``Z = Zref + dM - sum_e beta_e dG_e``, ``D^-1 C = (D^-1 C)_ref + sum_e delta_e dG_e``
+    (``DiCT``: the stored tangent's, transposed; ``dM``, ``dG``: the strain block's and the
+    inflow rows' changes; the first-order block ``D`` and ``B`` stay those of the stored
+    tangent). Strip ``e``'s gradient reaches the strains of elements ``0..e`` only
+    (``4 (e + 1)``). ``dG`` (n_strip x ns): the caller's scratch."""
     ns = Z.shape[0]
     nst = beta_s.shape[0]
-    m = DiC.shape[0]
+    m = DiCT.shape[1]
     for i in range(ns):
         for j in range(ns):
             Z[i, j] = Zref[i, j] + Mnow[i, j] - Mref[i, j] if moved else Zref[i, j]
-    for r in range(m):
-        for j in range(ns):
-            DiCs[r, j] = DiC[r, j]
+    for j in range(ns):
+        for r in range(m):
+            DiCsT[j, r] = DiCT[j, r]
     if moved and nst > 0:
         for e in range(nst):
             for j in range(ns):
@@ -724,7 +740,7 @@ def _step_matrix(Zref, Mnow, Mref, DiC, beta_s, delta_s, moved, Z, DiCs, dG):
                 f = delta_s[e, r]
                 if f != 0.0:
                     for j in range(je):
-                        DiCs[r, j] += f * dG[e, j]
+                        DiCsT[j, r] += f * dG[e, j]
 
 
 def _march(ev, mass_fn, schur_fn, x, v, a, at, t, h, n_steps, out_every, am, af, beta, gamma, rtol, max_iter, contraction,
@@ -785,8 +801,6 @@ def _march(ev, mass_fn, schur_fn, x, v, a, at, t, h, n_steps, out_every, am, af,
     piv = np.empty(ns, dtype=np.int64)
     rc_lu = np.empty(ns)  # the LU's scratch row
     env_Di = np.zeros((n - ns, 2), dtype=np.int64)
-    env_BDi = np.zeros((ns, 2), dtype=np.int64)
-    env_DiC = np.zeros((n - ns, 2), dtype=np.int64)
     ws = evaluation_workspace(ns // 4, n)
     g = np.empty(n)  # scratch of the Newton loop and the step's energy terms
     pw = np.zeros(8)  # the step's energy terms and _record's flag
@@ -794,7 +808,11 @@ def _march(ev, mass_fn, schur_fn, x, v, a, at, t, h, n_steps, out_every, am, af,
     e0 = np.empty(0)
     nst = Mref.shape[0] - ns  # strips whose inflow rows follow the configuration (see step_mass_into)
     i_strip = sa.port_Cp.shape[0] + sa.rl_R.shape[0]  # first inflow state within the first-order block
-    DiCs = np.empty_like(DiC)  # D^-1 C of the step's matrix (DiC: that of the stored tangent)
+    # B D^-1 and D^-1 C by columns (schur_solve_columns_into): the stored tangent's, and the
+    # step matrix's D^-1 C
+    BDiT = np.empty((n - ns, ns))
+    DiCT = np.empty((ns, n - ns))
+    DiCsT = np.empty((ns, n - ns))
     beta_s = np.zeros((nst, ns))  # B D^-1 applied to strip e's inflow gradient direction b_e c
     delta_s = np.zeros((nst, n - ns))  # D^-1 applied to it
     dG = np.empty((nst, ns))  # scratch of _step_matrix: the inflow rows' change of gradient
@@ -805,9 +823,9 @@ def _march(ev, mass_fn, schur_fn, x, v, a, at, t, h, n_steps, out_every, am, af,
         mass_fn(x[:ns], sa, Mref)
         flags[0] = 1
     row_envelopes(Di, env_Di)
-    row_envelopes(DiC, env_DiC)
-    row_envelopes(BDi, env_BDi)
-    _inflow_directions(BDi, Di, sa, ns, i_strip, beta_s, delta_s, env_DiC)
+    _inflow_directions(BDi, Di, sa, ns, i_strip, beta_s, delta_s)
+    _transpose_into(BDi, BDiT)
+    _transpose_into(DiC, DiCT)
     mass_due = True  # the step tangent is factored before the first step
     for step in range(n_steps):
         t1 = t + h
@@ -861,9 +879,9 @@ def _march(ev, mass_fn, schur_fn, x, v, a, at, t, h, n_steps, out_every, am, af,
                 if not schur_fn(S, ns, Di, BDi, DiC, Zref, attempt == 2):
                     return 1, step, t, i_out, n_refresh, n_iter_total
                 row_envelopes(Di, env_Di)
-                row_envelopes(DiC, env_DiC)
-                row_envelopes(BDi, env_BDi)
-                _inflow_directions(BDi, Di, sa, ns, i_strip, beta_s, delta_s, env_DiC)
+                _inflow_directions(BDi, Di, sa, ns, i_strip, beta_s, delta_s)
+                _transpose_into(BDi, BDiT)
+                _transpose_into(DiC, DiCT)
                 # the mass at this configuration; a blended tangent carries the same blend of the
                 # two masses, which the step's matrix then moves to this one
                 mass_fn(x1[:ns], sa, Mnow)
@@ -881,15 +899,15 @@ def _march(ev, mass_fn, schur_fn, x, v, a, at, t, h, n_steps, out_every, am, af,
                     mass_fn(x1[:ns], sa, Mnow)
             if need_refresh_now or mass_due:
                 # the step's matrix, factored for this step and the next ones
-                _step_matrix(Zref, Mnow, Mref, DiC, beta_s, delta_s, moved, LU, DiCs, dG)
+                _step_matrix(Zref, Mnow, Mref, DiCT, beta_s, delta_s, moved, LU, DiCsT, dG)
                 mass_due = False
                 if not lu_factor_scratch_into(LU, piv, rc_lu):
                     if need_refresh_now:
                         return 1, step, t, i_out, n_refresh, n_iter_total
                     need_refresh = True  # not a failure yet: the retry refreshes the tangent
                     continue
-            converged, it_used, improved = _newton_schur(ev, x1, v1, a1, t1, cx, cv, ns, LU, piv, Di, BDi, DiCs, env_Di,
-                                                         env_DiC, env_BDi, atol, rtol, vref, max_iter, contraction, kappa, sa, ws,
+            converged, it_used, improved = _newton_schur(ev, x1, v1, a1, t1, cx, cv, ns, LU, piv, Di, BDiT, DiCsT,
+                                                         env_Di, atol, rtol, vref, max_iter, contraction, kappa, sa, ws,
                                                          S0, e0, g)
             n_iter_total += it_used
             if converged:
