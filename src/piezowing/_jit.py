@@ -1,5 +1,6 @@
 """The package's kernel decorator: ``numba.njit`` with NumPy's floating-point error model and
-fused multiply-adds.
+fused multiply-adds; and two patches of Numba's code generation that remove reference counts
+(error propagation marked for the pruning; counts elided in functions that only borrow).
 
 Under Numba's default (``error_model="python"``) every division checks its divisor and may raise
 ``ZeroDivisionError``. Those raise paths also keep Numba's reference-count pruning from removing
@@ -15,6 +16,11 @@ latency sets their speed; the 100 s limit cycle ran 10-15 % faster in alternatin
 (docs/performance.md, eleventh round). Only contraction: no reassociation and no assumptions about
 non-finite values, so a NaN still shows, and every kernel gets the same flag (a flag on one kernel
 spreads into the callees it shares with others). Results change at the level of rounding.
+
+The two patches apply to every function Numba compiles in the process once this module is
+imported (the package's kernels import it first); they remove counting calls only where their
+effect on every path is nil (see :func:`_mark_propagated_errors` and
+:func:`_elide_counts_in_borrowers`; docs/performance.md, eleventh and twelfth rounds).
 """
 
 from __future__ import annotations

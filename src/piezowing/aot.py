@@ -155,7 +155,7 @@ def _python_functions():
 
 
 @contextlib.contextmanager
-def _numpy_error_model():
+def _kernel_flags():
     """pycc compiles the exported functions with flags of its own: give them the error model and
     the fused multiply-adds of the package's kernels (``piezowing._jit``) while the module is built."""
     import numba.pycc.compiler as pycc_compiler
@@ -210,7 +210,7 @@ def build(force: bool = False, verbose: bool = False) -> tuple[Path, float]:
         cc.verbose = verbose
         for entry, sig in sigs.items():
             cc.export(entry, sig)(funcs[entry])
-        with warnings.catch_warnings(), _numpy_error_model():
+        with warnings.catch_warnings(), _kernel_flags():
             warnings.simplefilter("ignore", NumbaExperimentalFeatureWarning)
             cc.compile()
         built = next(Path(tmp).glob(name + "*"))
