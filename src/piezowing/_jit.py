@@ -28,11 +28,16 @@ from __future__ import annotations
 import numba
 
 
+#: the kernels' error model and fast-math flags (also given to the ahead-of-time build, piezowing.aot)
+ERROR_MODEL = "numpy"
+FASTMATH = frozenset({"contract"})
+
+
 def njit(*args, **kwargs):
-    """``numba.njit`` with ``error_model="numpy"`` and ``fastmath={"contract"}`` unless given (same
-    arguments otherwise)."""
-    kwargs.setdefault("error_model", "numpy")
-    kwargs.setdefault("fastmath", {"contract"})
+    """``numba.njit`` with :data:`ERROR_MODEL` and :data:`FASTMATH` unless given (same arguments
+    otherwise)."""
+    kwargs.setdefault("error_model", ERROR_MODEL)
+    kwargs.setdefault("fastmath", set(FASTMATH))
     return numba.njit(*args, **kwargs)
 
 
@@ -95,39 +100,43 @@ def _holds_pointer(ty) -> bool:
     return False
 
 
+def _hands_reference(ins) -> bool:
+    """Whether the call ``ins`` may hand its caller a reference, or allocate (judged
+    conservatively from its LLVM types and its callee's name)."""
+    from llvmlite import ir
+
+    name = ins.callee.name if isinstance(ins.callee, ir.Function) else ""
+    if name in _COUNTING or name.startswith("llvm."):
+        return False
+    if name.startswith("NRT_"):
+        return True  # allocation or other runtime call
+    if _holds_pointer(ins.type):
+        return True
+    if not (name.startswith("_ZN") or not name) or not ins.args:
+        return False
+    # Numba's convention: status = f(return slot, exception slot, args...); a call through a
+    # pointer (no name) is judged the same way, conservatively. A bare i8* slot returns None
+    slot = ins.args[0].type
+    if not isinstance(slot, ir.PointerType):
+        return False
+    inner = slot.pointee
+    returns_none = isinstance(inner, ir.PointerType) and inner.pointee == ir.IntType(8)
+    return not returns_none and _holds_pointer(inner)
+
+
 def borrows_only(function) -> bool:
     """Whether the lowered LLVM function ``function`` (llvmlite.ir) only borrows references.
 
     True when it allocates nothing through Numba's runtime and none of its calls hands it a
-    reference of its own: every call other than the counting functions and LLVM intrinsics
-    returns no pointer-bearing value and, for Numba's calling convention (a return slot as the
-    first argument), its slot holds no pointer-bearing value other than a bare ``i8*`` (how
-    Numba returns ``None``).
+    reference of its own (:func:`_hands_reference`): every call other than the counting
+    functions and LLVM intrinsics returns no pointer-bearing value and, for Numba's calling
+    convention (a return slot as the first argument), its slot holds no pointer-bearing value
+    other than a bare ``i8*`` (how Numba returns ``None``).
     """
     from llvmlite import ir
 
-    for block in function.blocks:
-        for ins in block.instructions:
-            if not isinstance(ins, ir.CallInstr):
-                continue
-            name = getattr(ins.callee, "name", "") if isinstance(ins.callee, ir.Function) else ""
-            if name in _COUNTING or name.startswith("llvm."):
-                continue
-            if name.startswith("NRT_"):
-                return False  # allocation or other runtime call
-            if _holds_pointer(ins.type):
-                return False
-            if name.startswith("_ZN") or not name:
-                # Numba's convention: status = f(return slot, exception slot, args...); a call
-                # through a pointer (no name) is judged the same way, conservatively
-                if ins.args:
-                    slot = ins.args[0].type
-                    if isinstance(slot, ir.PointerType):
-                        inner = slot.pointee
-                        if not (isinstance(inner, ir.PointerType) and inner.pointee == ir.IntType(8)) \
-                                and _holds_pointer(inner):
-                            return False
-    return True
+    return not any(isinstance(ins, ir.CallInstr) and _hands_reference(ins)
+                   for block in function.blocks for ins in block.instructions)
 
 
 def _elide_counts_in_borrowers() -> bool:

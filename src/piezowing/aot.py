@@ -161,13 +161,15 @@ def _kernel_flags():
     import numba.pycc.compiler as pycc_compiler
     from numba.core import cpu
 
+    from ._jit import ERROR_MODEL, FASTMATH
+
     base = pycc_compiler.Flags
 
     class Flags(base):
         def __init__(self, *args, **kwargs):
             super().__init__(*args, **kwargs)
-            self.error_model = "numpy"
-            self.fastmath = cpu.FastMathOptions({"contract"})
+            self.error_model = ERROR_MODEL
+            self.fastmath = cpu.FastMathOptions(set(FASTMATH))
 
     pycc_compiler.Flags = Flags
     try:

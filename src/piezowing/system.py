@@ -553,9 +553,9 @@ def step_mass_into(eps, sa, M):
     fill_across_elements(xi, psi, phi, M[:ns])
 
 
-# a kernel of its own, not inlined into evaluate: an inlined copy binds its arguments to new
-# variables, and counted references to the model's and the workspace's 53 arrays on every pass
-# (docs/performance.md, eleventh round)
+# a kernel of its own (one call site, in evaluate_into's loop over passes); allocates nothing and
+# returns nothing, so it is compiled without reference counts (piezowing._jit; docs/performance.md,
+# eleventh and twelfth rounds)
 @njit(cache=True, no_cpython_wrapper=True, no_cfunc_wrapper=True)
 def _residual_body(x, v, a, t, lf, sa, pw, powers_only, e0, ws, r):
     """Residual r(X, V, A, t) into ``r``; with ``pw`` of length 7 (or 8) also the powers (see

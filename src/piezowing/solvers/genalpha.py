@@ -655,6 +655,18 @@ def _transpose_into(A, AT):
             AT[j, i] = A[i, j]
 
 
+@njit(cache=True, inline="always")  # glue: inlined into march
+def _tangent_derived(Di, BDi, DiC, sa, ns, i_strip, env_Di, beta_s, delta_s, BDiT, DiCT):
+    """What the step loop derives from the stored tangent's Schur blocks (:func:`schur_parts`)
+    whenever they are new: ``D^-1``'s row envelopes, the inflow directions
+    (:func:`_inflow_directions`) and ``B D^-1``, ``D^-1 C`` by columns
+    (:func:`schur_solve_columns_into`)."""
+    row_envelopes(Di, env_Di)
+    _inflow_directions(BDi, Di, sa, ns, i_strip, beta_s, delta_s)
+    _transpose_into(BDi, BDiT)
+    _transpose_into(DiC, DiCT)
+
+
 @njit(cache=True, inline="always")  # glue: inlined so its callees are optimized once, in march
 def _newton_schur(ev, x1, v1, a1, t1, cx, cv, ns, LU, piv, Di, BDiT, DiCT, env_Di, atol, rtol, vref, max_iter,
                   contraction, kappa, sa, ws, S0, e0, g):
@@ -822,10 +834,7 @@ def _march(ev, mass_fn, schur_fn, x, v, a, at, t, h, n_steps, out_every, am, af,
             return 1, 0, t, i_out, n_refresh, n_iter_total
         mass_fn(x[:ns], sa, Mref)
         flags[0] = 1
-    row_envelopes(Di, env_Di)
-    _inflow_directions(BDi, Di, sa, ns, i_strip, beta_s, delta_s)
-    _transpose_into(BDi, BDiT)
-    _transpose_into(DiC, DiCT)
+    _tangent_derived(Di, BDi, DiC, sa, ns, i_strip, env_Di, beta_s, delta_s, BDiT, DiCT)
     mass_due = True  # the step tangent is factored before the first step
     for step in range(n_steps):
         t1 = t + h
@@ -878,10 +887,7 @@ def _march(ev, mass_fn, schur_fn, x, v, a, at, t, h, n_steps, out_every, am, af,
                             S[i, j] = (1.0 - wn) * Sold[i, j] + wn * S[i, j]
                 if not schur_fn(S, ns, Di, BDi, DiC, Zref, attempt == 2):
                     return 1, step, t, i_out, n_refresh, n_iter_total
-                row_envelopes(Di, env_Di)
-                _inflow_directions(BDi, Di, sa, ns, i_strip, beta_s, delta_s)
-                _transpose_into(BDi, BDiT)
-                _transpose_into(DiC, DiCT)
+                _tangent_derived(Di, BDi, DiC, sa, ns, i_strip, env_Di, beta_s, delta_s, BDiT, DiCT)
                 # the mass at this configuration; a blended tangent carries the same blend of the
                 # two masses, which the step's matrix then moves to this one
                 mass_fn(x1[:ns], sa, Mnow)
