@@ -56,9 +56,11 @@ STUDIES: dict[str, str] = {
              "RMS voltage per level vs the paper, PSD of a realization vs the Dryden PSD.",
 }
 
-REPO_ROOT = Path(__file__).resolve().parents[2]
-#: Where :func:`reproduce` looks for precomputed limit-cycle results (besides ``out_dir/lco``).
-DEFAULT_LCO_DIR = REPO_ROOT / "out"
+#: Where :func:`reproduce` looks for precomputed limit-cycle results (besides ``out_dir/lco``): ``out``
+#: in the current directory (a relative path, resolved when :func:`reproduce` runs; in a source checkout
+#: run from its root this is the checkout's ``out/``). Nothing is read from or written next to the
+#: installed package: the built-in cases are package data, every output goes under ``out_dir``.
+DEFAULT_LCO_DIR = Path("out")
 LCO_VARIANTS = ("off_e31_10p4", "on_e31_10p4", "tuned_e31_416_R1k")
 LCO_LABELS = {"off_e31_10p4": "harvesting off (short circuit), e31 = -10.4",
               "on_e31_10p4": "harvesting on, e31 = -10.4 C/m^2, R = 1 MOhm",
@@ -1004,7 +1006,8 @@ def reproduce(out_dir: Path, studies: list[str] | None = None, fast: bool = Fals
     progress : callable, optional
         Called with one message per step (default: print).
     lco_dirs : sequence of Path
-        Folders searched (after ``out_dir/lco``) for precomputed ``lco_results.json`` and ``lco_*.nc``
+        Folders searched (after ``out_dir/lco``; default: ``out`` in the current directory,
+        :data:`DEFAULT_LCO_DIR`) for precomputed ``lco_results.json`` and ``lco_*.nc``
         (as written by this function into ``out_dir/lco``); when none is found the full run computes them
         (three 100 s runs, minutes each).
     gust_seeds, gust_t_end_s, gust_dt_s : optional
@@ -1015,11 +1018,11 @@ def reproduce(out_dir: Path, studies: list[str] | None = None, fast: bool = Fals
     import piezowing as pw
 
     out_dir = Path(out_dir)
-    out_dir.mkdir(parents=True, exist_ok=True)
     names = list(STUDIES) if studies is None else list(studies)
     bad = [s for s in names if s not in STUDIES]
     if bad:
         raise ValueError(f"unknown studies {bad}; choose from {list(STUDIES)}")
+    out_dir.mkdir(parents=True, exist_ok=True)  # after the check: a bad call creates no folder
     names = [s for s in STUDIES if s in names]
     t_start = time.perf_counter()
 
