@@ -19,12 +19,12 @@ import numpy as np
 
 from piezowing.beam.section import sectional_mass_matrix
 from piezowing.model import ModelBuilder
-from piezowing.signals import Sine
+from piezowing.loads.signals import Sine
 from piezowing.solvers.dynamic import simulate
 from piezowing.solvers.genalpha import GeneralizedAlpha, NewtonSettings
 from piezowing.solvers.reference import integrate_reference
 from piezowing.solvers.static import solve_static
-from piezowing.system import nodal_states
+from piezowing.kernels import nodal_states
 
 
 def seed_wing(ne: int):

@@ -33,7 +33,7 @@ from piezowing.solvers.genalpha import GeneralizedAlpha, NewtonSettings
 from piezowing.solvers.reference import integrate_reference_coupled
 from piezowing.solvers.static import solve_static
 from piezowing.studies.seed_wing import _with
-from piezowing.system import nodal_states
+from piezowing.kernels import nodal_states
 
 RESULTS = Path(__file__).with_name("results")
 

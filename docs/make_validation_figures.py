@@ -19,7 +19,7 @@ from piezowing.beam.section import sectional_mass_matrix  # noqa: E402
 from piezowing.gust import Dryden, band_variance, generate_turbulence  # noqa: E402
 from piezowing.model import ModelBuilder  # noqa: E402
 from piezowing.solvers.static import StaticSettings, solve_static  # noqa: E402
-from piezowing.system import nodal_states  # noqa: E402
+from piezowing.kernels import nodal_states  # noqa: E402
 
 OUT = Path(__file__).with_name("validation_figures")
 

@@ -15,19 +15,21 @@ import numpy as np
 import pytest
 
 import piezowing as pw
-from piezowing import aot
+from piezowing import aot, kernels
 from piezowing.build import build_model
 from piezowing.solvers.dynamic import simulate
 from piezowing.solvers.genalpha import GeneralizedAlpha, NewtonSettings, StepControl
 from piezowing.solvers.static import solve_static
-from piezowing.system import SIG_TABLE, SystemArrays, residual, signal_py, sizes
+from piezowing.loads.signals import SIG_TABLE
+from piezowing.model.parameters import SignalTable, SystemArrays
+from piezowing.kernels import residual, signal
 
 
 @pytest.fixture(scope="module")
 def built():
     if shutil.which(os.environ.get("CC", "cc")) is None:  # pragma: no cover - CI has gcc
         pytest.skip("no C compiler: the ahead-of-time module cannot be built here")
-    path, _ = aot.build()
+    path, _ = kernels.build()
     aot.reset()
     assert aot.loaded()[0] is not None
     yield path
@@ -108,17 +110,17 @@ def test_argument_checks_reject_what_the_compiled_code_would_misread(built, lco_
     sa = lco_model[0]
     _, sigs = aot.loaded()
     check = aot._checker(sigs["evaluate"])
-    n = sizes(sa)[3]
+    n = (sa.layout.n_strain, sa.layout.n_port, sa.layout.n_rl, sa.layout.n)[3]
     x = np.zeros(n)
     args = [x, x, x, 0.0, 1.0, sa, np.empty((0, 0)), 0, 0.0, 0.0, 0.0, np.empty(0), False, np.empty(0),
-            pw.system.workspace(sa)]
+            kernels.workspace(sa)]
     assert check(tuple(args))
     bad = {
         0: x.astype(np.float32),            # another dtype
         1: np.zeros(2 * n)[::2],            # not contiguous
         2: x.reshape(1, n),                 # another rank
         3: np.float32(0.0) * 1j,            # not a real scalar
-        5: sa._replace(lengths=sa.lengths.astype(np.float32)),  # another model type
+        5: sa._replace(beam=sa.beam._replace(lengths=sa.beam.lengths.astype(np.float32))),  # another model type
         7: True,                            # a bool where an integer goes
         12: 1,                              # an integer where a bool goes
     }
@@ -136,12 +138,12 @@ def test_mistyped_arguments_go_to_the_jit_kernel(built):
     sa = build_model(pw.load_case("seed_wing_tip_sine")).arrays
     tab_t = np.linspace(0.0, 1.0, 11)
     tab_v = tab_t ** 2
-    par = np.array([[0.0, 11.0, 0.0, 0.0]])  # a table signal over entries 0..10 (see system.signal)
+    par = np.array([[0.0, 11.0, 0.0, 0.0]])  # a table signal over entries 0..10 (see loads.signals.signal)
     kind = np.array([SIG_TABLE], dtype=np.int64)
-    good = _with_aot(True, lambda: signal_py(0, 0.35, kind, par, tab_t, tab_v))
+    good = _with_aot(True, lambda: signal(0, 0.35, SignalTable(kind, par, tab_t, tab_v)))
     f0 = aot.ENTRIES["signal"].fallbacks
     strided = np.linspace(0.0, 1.0, 21)[::2]  # the same values, not contiguous
-    got = _with_aot(True, lambda: signal_py(0, 0.35, kind, par, strided, tab_v))
+    got = _with_aot(True, lambda: signal(0, 0.35, SignalTable(kind, par, strided, tab_v)))
     assert aot.ENTRIES["signal"].fallbacks == f0 + 1  # went to the JIT kernel ...
     assert good == pytest.approx(0.35 ** 2, abs=0.0025 + 1e-12)  # interpolated: h^2 f"/8 = 0.0025 at a midpoint
     assert got == pytest.approx(good, rel=1e-15)  # ... which reads the view correctly
@@ -149,9 +151,8 @@ def test_mistyped_arguments_go_to_the_jit_kernel(built):
 
 
 def test_the_module_is_keyed_by_the_sources(built, monkeypatch):
-    import piezowing
-
-    monkeypatch.setattr(piezowing, "_SOURCE_HASH", piezowing._SOURCE_HASH + "edited")
+    edited = aot.source_hash() + "edited"
+    monkeypatch.setattr(aot, "source_hash", lambda: edited)
     aot.reset()
     assert aot.module_path() != built  # an edit of a kernel's source changes the key ...
     assert aot.loaded() == (None, None)  # ... and its module is not there: the JIT kernels run

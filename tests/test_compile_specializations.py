@@ -6,7 +6,7 @@ first start-up, docs/performance.md). The check runs a short simulation in a fre
 empty kernel cache (a cached run does not show which specializations its callers were compiled
 against) and lists every kernel with more than one compiled signature. It also checks that the
 fixed-step loop's compiled module defines none of the kernels it calls through pointers
-(genalpha.march: the evaluation, the analytic mass, the Schur blocks, the kinematics).
+(kernels.march: the evaluation, the analytic mass, the Schur blocks, the kinematics).
 The ahead-of-time module (piezowing.aot) is turned off: this is the JIT path.
 """
 
@@ -19,7 +19,7 @@ CODE = r"""
 import numba
 import piezowing as pw
 import piezowing.beam.expmap, piezowing.beam.kinematics, piezowing.system
-import piezowing.solvers.genalpha, piezowing.aero.inflow
+import piezowing.kernels, piezowing.aero.inflow
 c = pw.load_case("seed_wing_lco_harvesting")
 c = c.model_copy(update={"analysis": c.analysis.model_copy(update={"t_end_s": 0.01})})
 pw.run(c)
@@ -36,7 +36,7 @@ for name, mod in list(sys.modules.items()):
 print("KERNELS", sum(1 for _ in seen))
 # the fixed-step loop calls the evaluation, the analytic step mass and the Schur blocks through
 # pointers: its compiled module must not define them (nor the kinematics) again
-loops = list(piezowing.solvers.genalpha._MARCH_KERNELS.values())
+loops = list(piezowing.kernels._MARCH_KERNELS.values())
 for k in loops:
     for cres in k.overloads.values():
         defs = [ln for ln in cres.library.get_llvm_str().splitlines() if ln.startswith("define")]

@@ -1,11 +1,9 @@
-"""The package's kernel decorator (piezowing._jit): NumPy's error model, error propagation
-marked for Numba's reference-count pruning, and functions that only borrow references compiled
-without counts. The marking must keep exceptions working (raised, propagated through callers,
-caught in try blocks) while the counting calls go; the elision must leave the counts of every
-function that allocates or returns a reference, so that nothing leaks and nothing is freed early."""
+"""The package's kernel decorator (piezowing._jit): NumPy's error model and fused multiply-adds
+through Numba's public options. Exceptions still work (raised, propagated through callers,
+caught in try blocks), and reference counting is Numba's own: nothing leaks, nothing is freed
+early."""
 
 import gc
-import re
 import sys
 
 from numba.core.runtime import _nrt_python as _nrt
@@ -14,7 +12,6 @@ from numba.core.runtime import rtsys
 import numpy as np
 import pytest
 
-from piezowing import _jit
 from piezowing._jit import njit
 from piezowing.beam.expmap import phi_functions
 
@@ -45,28 +42,10 @@ def _catches(x):
         return -1.0
 
 
-@njit(cache=False, no_cpython_wrapper=True)
-def _calls_kernel(a, b, c):
-    # phi_functions is not inlined at this size: the call checks its status. The temporary makes
-    # this a function that allocates, which keeps its counts (no elision): only the pruning can
-    # remove those of its arguments
-    tmp = np.empty(1)
-    tmp[0] = 0.0
-    for i in range(a.shape[0]):
-        p2, p3, d2, d3, dd2, dd3 = phi_functions(b[i])
-        a[i] += p2 * c[i] + d3 + tmp[0]
-
-
-@njit(cache=False)
-def _driver(a, b, c):
-    _calls_kernel(a, b, c)
-
-
 @njit(cache=False)
 def _borrower(pair, x, first):
-    # views of arguments and of a tuple's arrays, a call: all borrowed, nothing allocated. The
-    # array chosen by a branch lives on through the loop: a count through a phi, which the
-    # pruning cannot match (it keeps 4 increments and 4 decrements here without the elision)
+    # views of arguments and of a tuple's arrays, a call: all borrowed, nothing allocated; the
+    # array chosen by a branch lives on through the loop
     u, w = pair
     v = u if first else w
     head = x[: x.shape[0] // 2]
@@ -90,26 +69,12 @@ def _view_of(x):
     return x[1:]  # the returned view holds a reference to x's memory
 
 
-def _own_definition(dispatcher, name):
-    ir = next(iter(dispatcher.inspect_llvm().values()))
-    own = []
-    inside = False
-    for line in ir.splitlines():
-        if line.startswith("define"):
-            inside = name in line and "cpython" not in line
-        elif inside:
-            own.append(line)
-    assert own, "the kernel's own definition is in its module"
-    return "\n".join(own)
-
-
 def test_numpy_error_model():
     assert _divide(1.0, 0.0) == np.inf  # NumPy's semantics, no ZeroDivisionError
     assert np.isnan(_divide(0.0, 0.0))
 
 
-def test_propagation_marked_and_exceptions_still_work():
-    assert _jit.PROPAGATION_MARKED  # the patch applies to this Numba
+def test_exceptions_are_raised_propagated_and_caught():
     a = np.ones(3)
     assert _propagates(a, 0.5) == 2.0
     with pytest.raises(ValueError, match="x above 1"):
@@ -118,31 +83,16 @@ def test_propagation_marked_and_exceptions_still_work():
     assert _catches(3.0) == -1.0  # caught inside compiled code: the try path goes on
 
 
-def test_a_kernel_calling_a_kernel_counts_no_references():
-    a, b, c = np.zeros(4), np.full(4, 1e-3), np.ones(4)
-    _driver(a, b, c)
-    expected = np.array([phi_functions(1e-3)[0] + phi_functions(1e-3)[3]] * 4)
-    np.testing.assert_allclose(a, expected, rtol=1e-15)  # same arithmetic, rounding only
-    own = _own_definition(_calls_kernel, "_calls_kernel")
-    assert "NRT_decref" in own  # the temporary's count: not elided
-    # exact count: every argument count pair is pruned once propagation is marked (3 array
-    # arguments: 3 increments and 3 decrements without the marking)
-    assert len(re.findall(r"call void @NRT_incref", own)) == 0
-
-
 def _stats():
     _nrt.memsys_enable_stats()  # (off by default; counts from here on)
     s = rtsys.get_allocation_stats()
     return s.alloc, s.free, s.mi_alloc, s.mi_free
 
 
-def test_borrowing_kernel_counts_nothing_and_keeps_its_arguments_intact():
-    assert _jit.COUNTS_ELIDED  # the patch applies to this Numba
+def test_borrowing_kernel_keeps_its_arguments_intact():
     u, w, x = np.arange(4.0), np.ones(4), np.full(8, 1e-3)
     expected = sum(phi_functions(1e-3)[0] * u[i] + 1.0 for i in range(4))
     assert _borrower((u, w), x, True) == pytest.approx(expected, rel=1e-14)  # rounding only
-    own = _own_definition(_borrower, "_borrower")
-    assert "NRT_incref" not in own and "NRT_decref" not in own  # elided: a borrower
     refs = [sys.getrefcount(a) for a in (u, w, x)]
     before = _stats()
     for _ in range(1000):
@@ -156,7 +106,6 @@ def test_borrowing_kernel_counts_nothing_and_keeps_its_arguments_intact():
 def test_allocating_kernel_keeps_its_counts_and_frees_its_temporaries():
     x = np.arange(5.0)
     assert _allocator(x) == 20.0
-    assert "NRT_decref" in _own_definition(_allocator, "_allocator")  # not a borrower: counted
     before = _stats()
     for _ in range(100):
         _allocator(x)
@@ -171,3 +120,10 @@ def test_returned_view_keeps_its_memory_alive():
     clobber = [np.full(5, -1.0) for _ in range(100)]  # reuse of freed memory would show here
     np.testing.assert_array_equal(v, [1.0, 2.0, 3.0, 4.0])
     assert len(clobber) == 100
+
+
+def test_decorator_sets_the_flags_through_public_options():
+    from piezowing import _jit
+
+    assert _divide.targetoptions["error_model"] == _jit.ERROR_MODEL == "numpy"
+    assert set(_divide.targetoptions["fastmath"]) == {"contract"}

@@ -1,4 +1,4 @@
-"""The finite-difference tangent of the coupled system (``system.tangent_fd_into``).
+"""The finite-difference tangent of the coupled system (``kernels.tangent_fd_into``).
 
 The time integrator's Newton iteration uses ``S = cx dr/dX + cv dr/dV + dr/dA``. It is checked
 against central differences of each part and against the directional derivative of the
@@ -16,13 +16,13 @@ from piezowing.build import build_model
 from piezowing.solvers.common import block_scales
 from piezowing.solvers.genalpha import GeneralizedAlpha
 from piezowing.solvers.static import solve_static
-from piezowing.system import evaluation_workspace, workspace, mass_columns, residual, sizes, tangent_central, tangent_fd, tangent_fd_into
+from piezowing.kernels import evaluation_workspace, workspace, mass_columns, residual, tangent_central, tangent_fd, tangent_fd_into
 
 
 @pytest.fixture(scope="module")
 def lco_state():
     sa = build_model(pw.load_case("seed_wing_lco_harvesting")).arrays
-    ns, npo, nrl, n = sizes(sa)
+    ns, npo, nrl, n = (sa.layout.n_strain, sa.layout.n_port, sa.layout.n_rl, sa.layout.n)
     x = solve_static(sa).x.copy()
     rng = np.random.default_rng(3)
     v = 0.5 * rng.standard_normal(n)
@@ -90,7 +90,7 @@ def test_mass_columns_exact_for_the_linear_dependence(lco_state):
 def test_evaluate_modes_agree(lco_state):
     """evaluate's residual, tangent and energy modes are one kernel: each mode gives what it
     gives alone (the residual it returns while filling the tangent or the powers is the same)."""
-    from piezowing.system import evaluate, powers
+    from piezowing.kernels import evaluate, powers
 
     sa, x, v, a, cx, cv, ns = lco_state
     n = x.size
@@ -107,7 +107,7 @@ def test_evaluate_modes_agree(lco_state):
     np.testing.assert_array_equal(only, pw7)
     # a reused workspace (as the step loops keep one) holds another state's kinematics: every
     # call recomputes it from the root, so the results are bit-identical to fresh arrays
-    ne = sa.lengths.size
+    ne = sa.beam.lengths.size
     ws = evaluation_workspace(ne, n)
     S2 = np.zeros((n, n))
     evaluate(1.1 * x, 0.9 * v, a, 0.0, 1.0, sa, S2, n, cx, cv, 1.0, xs, False, np.zeros(7), ws)
@@ -116,7 +116,7 @@ def test_evaluate_modes_agree(lco_state):
     np.testing.assert_array_equal(r_ws, r)
     np.testing.assert_array_equal(S2, S)
     np.testing.assert_array_equal(pw_ws, pw7)
-    i_in = n - sa.strip_b.size * sa.infl_b.size
+    i_in = n - sa.aero.strip_b.size * sa.aero.infl_b.size
     assert not np.any(r_p[:i_in])  # the energies-only mode skips the generalized forces
 
 
@@ -125,10 +125,10 @@ def test_aerodynamics_do_not_see_mass_proportional_damping(lco_state):
     mass-proportional damping force alpha M hdot enters the inertial forces only (a bug found
     when the residual and the energy accounting were merged: the strips saw hddot + alpha hdot)."""
     sa, x, v, a, cx, cv, ns = lco_state
-    ne = sa.lengths.shape[0]
-    rs = [residual(x, v, a, 0.0, 1.0, sa._replace(mass_damping=np.full(ne, al))) for al in (0.0, 2.0, 4.0)]
+    ne = sa.beam.lengths.shape[0]
+    rs = [residual(x, v, a, 0.0, 1.0, sa._replace(beam=sa.beam._replace(mass_damping=np.full(ne, al)))) for al in (0.0, 2.0, 4.0)]
     # inflow rows: independent of alpha (exactly: the same arithmetic)
-    i_in = rs[0].size - sa.strip_b.size * sa.infl_b.size
+    i_in = rs[0].size - sa.aero.strip_b.size * sa.aero.infl_b.size
     np.testing.assert_array_equal(rs[1][i_in:], rs[0][i_in:])
     np.testing.assert_array_equal(rs[2][i_in:], rs[0][i_in:])
     # strain rows: the damping force is linear in alpha (round-off of the residual's terms)

@@ -1,8 +1,10 @@
-"""Ahead-of-time compiled kernels: the entry points Python calls, built once into an extension.
+"""Ahead-of-time compilation: the machinery that builds the compiled layer's entry points into
+one extension module, loads it, and routes calls to it (the entries themselves are declared in
+:mod:`piezowing.kernels`; this module imports nothing else of the package).
 
 Numba compiles a kernel the first time it is called and caches it on disk; the first run of a
 fresh installation therefore spends 35-55 s compiling (docs/performance.md, "Start-up").
-``piezowing compile`` (or :func:`build`) compiles the kernels that Python calls -- the
+``piezowing compile`` (:func:`piezowing.kernels.build`) compiles the kernels that Python calls -- the
 evaluation (residual, tangent columns, energies), the fixed-step and error-controlled step
 loops, the kinematics the results and the modal solvers call -- with Numba's ahead-of-time
 compiler (``numba.pycc``) into one extension module. Later processes import it (~0.1 s) and
@@ -38,9 +40,9 @@ import numpy as np
 
 #: the name of the extension module (before its key)
 MODULE_PREFIX = "_piezowing_kernels_"
-#: the built-in case whose model arrays type the exported signatures (every model has the
-#: same array types: the compiled kernels are typed by the model's structure, not its sizes)
-TYPING_CASE = "seed_wing_tip_sine"
+#: Numba versions whose ahead-of-time compiler (numba.pycc) takes the kernels' flags as built here
+#: (see :func:`_kernel_flags`); with another version the module is built with pycc's own flags
+TESTED_NUMBA = ("0.68",)
 
 
 def enabled() -> bool:
@@ -56,16 +58,29 @@ def directory() -> Path:
     return base / "piezowing" / "aot"
 
 
+def source_hash() -> str:
+    """Hash of the sources of the package's modules that define compiled kernels."""
+    if "source_hash" not in _STATE:
+        root = Path(__file__).parent
+        h = hashlib.sha1()
+        for p in sorted(root.rglob("*.py")):
+            src = p.read_bytes()
+            if b"njit" not in src:  # only modules that define compiled kernels matter
+                continue
+            h.update(p.relative_to(root).as_posix().encode())
+            h.update(src)
+        _STATE["source_hash"] = h.hexdigest()
+    return _STATE["source_hash"]
+
+
 def key() -> str:
     """Hash of the kernels' sources and of the Python, NumPy, Numba and CPU they are built for
     (not of Numba's optimization level: the module's code is its own, whatever the JIT's level)."""
     import llvmlite.binding as ll
     import numba
 
-    from . import _SOURCE_HASH
-
     h = hashlib.sha1()
-    h.update(_SOURCE_HASH.encode())
+    h.update(source_hash().encode())
     h.update(f"{sys.version}|{np.__version__}|{numba.__version__}".encode())
     h.update(ll.get_host_cpu_name().encode())
     h.update(ll.get_host_cpu_features().flatten().encode())
@@ -83,81 +98,30 @@ def module_path() -> Path:
     return directory() / f"{MODULE_PREFIX}{key()}{suffix}"
 
 
-# ---------------------------------------------------------------------------------------------
-# exported signatures
+def flags_supported() -> bool:
+    """Whether this Numba is one whose pycc the kernels' flags are given to (:data:`TESTED_NUMBA`)."""
+    import numba
 
-def _types(sa_type):
-    """Numba types of the exported entries: name -> signature (for a model of type ``sa_type``)."""
-    from numba import types
-
-    from .solvers.genalpha import _MARCH_PARAMETERS
-    from .system import WORKSPACE_TYPE as ws
-    from .system import evaluate_signature
-
-    f8, i8, b1 = types.float64, types.int64, types.boolean
-    v1, m2 = types.float64[::1], types.float64[:, ::1]
-    a3, a4 = types.float64[:, :, ::1], types.float64[:, :, :, ::1]
-    iv = types.int64[::1]
-    # the step loop's arguments by name (floats, counts, vectors, matrices; see _march)
-    kinds = {"f": f8, "i": i8, "v": v1, "m": m2, "iv": iv, "b": b1, "sa": sa_type}
-    march_kinds = dict.fromkeys("t h am af beta gamma rtol contraction kappa theta blend".split(), "f")
-    march_kinds.update(dict.fromkeys("n_steps out_every max_iter refresh_after mass_after i_out predictor".split(), "i"))
-    march_kinds.update(dict.fromkeys("x v a at atol xscale W p_prev out_t a_hist".split(), "v"))
-    march_kinds.update(dict.fromkeys("S Di BDi DiC Zref Mref out_x out_v out_a out_e".split(), "m"))
-    march_kinds.update(flags="iv", block_start="iv", energy="b", sa="sa")
-    march = types.Tuple((i8, i8, f8, i8, i8, i8))(*(kinds[march_kinds[p]] for p in _MARCH_PARAMETERS))
-    adaptive = types.Tuple((i8, i8, f8, i8, f8, i8, i8))(
-        v1, v1, v1, v1, f8, f8, f8, f8, f8, f8, f8, f8, i8, f8, f8, v1, v1,  # x .. xscale
-        v1, v1, sa_type, v1, m2, m2, m2, m2, i8, iv, f8, v1,  # W .. e_atol
-        f8, f8, f8, f8, f8, i8, b1)  # dt_min .. broyden
-    return {
-        "evaluate": evaluate_signature(sa_type),
-        "march": march,
-        "march_adaptive": adaptive,
-        "tangent_central": m2(v1, v1, v1, f8, f8, i8, v1, sa_type),
-        "nodal_states": types.UniTuple(a3, 2)(v1, v1, sa_type),
-        "evaluation_workspace": ws(i8, i8),
-        "signal": f8(i8, f8, iv, m2, v1, v1),
-        "forward_into": types.none(i8, v1, v1, v1, v1, a3, m2, a3, a3, a3, a4, a4),
-        "jacobian": a4(v1, v1, a3, m2),
-        "mass_matrix": m2(a4, v1, a3),
-    }
-
-
-def _python_functions():
-    """The Python functions compiled for each entry (those of the JIT kernels; the step loop
-    with its three callees bound directly instead of through function pointers)."""
-    from numba import njit
-
-    from . import system
-    from .beam import kinematics
-    from .solvers import genalpha
-
-    params = genalpha._MARCH_PARAMETERS
-    direct = njit(genalpha._march)  # typed by its arguments: the callees are called directly
-    src = (f"def march({', '.join(params)}):\n"
-           f"    return _direct(evaluate_into, step_mass_into, schur_parts, {', '.join(params)})\n")
-    scope = {"_direct": direct, "evaluate_into": system.evaluate_into, "step_mass_into": system.step_mass_into,
-             "schur_parts": genalpha.schur_parts}
-    exec(src, scope)  # a function of the loop's own arguments: pycc exports fixed parameter lists
-    return {
-        "evaluate": system.evaluate.py_func,
-        "march": scope["march"],
-        "march_adaptive": genalpha.march_adaptive.py_func,
-        "tangent_central": system.tangent_central.py_func,
-        "nodal_states": system.nodal_states.py_func,
-        "evaluation_workspace": system.evaluation_workspace.py_func,
-        "signal": system.signal.py_func,
-        "forward_into": kinematics.forward_into.py_func,
-        "jacobian": kinematics.jacobian.py_func,
-        "mass_matrix": kinematics.mass_matrix.py_func,
-    }
+    return any(numba.__version__.startswith(v + ".") or numba.__version__ == v for v in TESTED_NUMBA)
 
 
 @contextlib.contextmanager
 def _kernel_flags():
-    """pycc compiles the exported functions with flags of its own: give them the error model and
-    the fused multiply-adds of the package's kernels (``piezowing._jit``) while the module is built."""
+    """pycc compiles the exported functions with flags of its own (it has no public option for
+    them): give them the error model and the fused multiply-adds of the package's kernels
+    (``piezowing._jit``) for the duration of the build, and restore pycc afterwards. Only for the
+    Numba versions this is tested with (:data:`TESTED_NUMBA`); elsewhere the module is built
+    with pycc's defaults (a warning says so), and its results agree with the JIT's to rounding
+    all the same, except that a division by zero raises instead of giving inf."""
+    if not flags_supported():
+        import warnings
+
+        import numba
+
+        warnings.warn(f"piezowing compile: Numba {numba.__version__} is not among the tested versions "
+                      f"{TESTED_NUMBA}; the module is built with pycc's default flags", RuntimeWarning, stacklevel=3)
+        yield
+        return
     import numba.pycc.compiler as pycc_compiler
     from numba.core import cpu
 
@@ -178,31 +142,29 @@ def _kernel_flags():
         pycc_compiler.Flags = base
 
 
-def build(force: bool = False, verbose: bool = False) -> tuple[Path, float]:
-    """Compile the entries into the extension module (see the module docstring).
+def build(exports, force: bool = False, verbose: bool = False) -> tuple[Path, float]:
+    """Compile ``exports`` into the extension module (see the module docstring).
 
+    ``exports()`` returns ``{name: (python_function, numba_signature)}``, the entries to compile
+    (:func:`piezowing.kernels.exports`); it is called only when the module is to be built.
     Returns the module's path and the seconds spent (0 when it exists already and not ``force``).
     Needs a C compiler (Numba's pycc links the module with the platform's compiler).
     """
     import warnings
 
-    import numba
     from numba.core.errors import NumbaExperimentalFeatureWarning, NumbaPendingDeprecationWarning
 
     with warnings.catch_warnings():  # pycc is "pending deprecation" since Numba 0.57, still shipped
         warnings.simplefilter("ignore", NumbaPendingDeprecationWarning)
         from numba.pycc import CC
 
-    from .build import build_model
-    from .case import load_case
-
     target = module_path()
     if target.exists() and _signatures_path(target).exists() and not force:
         return target, 0.0
     t0 = time.perf_counter()
-    sa_type = numba.typeof(build_model(load_case(TYPING_CASE)).arrays)
-    sigs = _types(sa_type)
-    funcs = _python_functions()
+    table = exports()
+    sigs = {k: sig for k, (_, sig) in table.items()}
+    funcs = {k: fn for k, (fn, _) in table.items()}
     name = target.name.split(".")[0]
     target.parent.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory(dir=target.parent) as tmp:
@@ -398,7 +360,7 @@ class Entry:
         return self.jit(*args)
 
 
-#: every entry, by name (filled by the modules that define the kernels)
+#: every entry, by name (registered by the compiled layer, piezowing.kernels)
 ENTRIES: dict[str, Entry] = {}
 
 

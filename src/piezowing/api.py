@@ -22,6 +22,17 @@ def _static_settings(case: Case) -> StaticSettings:
     return StaticSettings()
 
 
+def _strain_vector(values, lay, field: str) -> np.ndarray:
+    """The case's strain vector ``values`` (4 per element), or a CaseError naming ``field``."""
+    from .case import CaseError
+
+    arr = np.asarray(values, float).reshape(-1)
+    if arr.shape != (lay.n_strain,):
+        raise CaseError(f"{field}: needs {lay.n_strain} entries (4 per element, {lay.n_elements} elements), "
+                        f"got {arr.size}")
+    return arr
+
+
 def run(case: Case, progress=None) -> xr.Dataset:
     """Run the case's analysis and return its results as an ``xarray.Dataset``.
 
@@ -35,29 +46,28 @@ def run(case: Case, progress=None) -> xr.Dataset:
         st = solve_static(sa, _static_settings(case))
         return static_dataset(case, model, st.x, st.v, {"iterations": st.iterations, "residual_norm": st.residual_norm,
                                                         "load_steps": st.load_steps})
+    lay = model.layout
     if an.kind == "modal":
-        n = sa.lengths.shape[0] * 4 + model.n_ports + sa.rl_R.shape[0]
         if an.about == "static":
             st = solve_static(sa, StaticSettings())
             x, v = st.x, st.v
         else:
-            x, v = np.zeros(n), np.zeros(n)
-            x[: model.n_strain] = sa.eps0
+            x, v = lay.zeros(), lay.zeros()
+            x[lay.strain] = sa.beam.eps0
         res = solve_modal(sa, x, v, an.n_modes, an.circuit)
         return modal_dataset(case, model, res, {"about": an.about, "circuit": an.circuit})
-    # dynamic
-    n = model.n_strain + model.n_ports + sa.rl_R.shape[0]
-    x0 = np.zeros(n)
-    v0 = np.zeros(n)
-    x0[: model.n_strain] = sa.eps0
+    # dynamic: from rest at the initial strains (or a given strain, or the static equilibrium)
+    x0 = lay.zeros()
+    v0 = lay.zeros()
+    x0[lay.strain] = sa.beam.eps0
     if an.initial_strain is not None:
-        x0[: model.n_strain] = an.initial_strain
+        x0[lay.strain] = _strain_vector(an.initial_strain, lay, "analysis.initial_strain")
     elif an.start_from_static:
         st = solve_static(sa, StaticSettings())
         x0 = st.x.copy()
         v0 = st.v.copy()
     if an.initial_strain_rate is not None:
-        v0[: model.n_strain] = an.initial_strain_rate
+        v0[lay.strain] = _strain_vector(an.initial_strain_rate, lay, "analysis.initial_strain_rate")
     nw = an.newton
     res = simulate(sa, x0, v0, an.t_end_s, GeneralizedAlpha(an.dt_s, an.rho_inf),
                    NewtonSettings(rtol=nw.rtol, atol_strain_rate=nw.atol_strain_rate, atol_voltage_V=nw.atol_voltage_V,

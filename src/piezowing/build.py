@@ -8,7 +8,7 @@ from .beam.section import rotation_matrix, sectional_mass_matrix
 from .case import Case, CaseError, ConstantTime, SineTime, TableTime
 from .model import Model, ModelBuilder
 from .piezo.harvester import harvester_port
-from .signals import Constant, Sine, Table
+from .loads.signals import Constant, Sine, Table
 
 
 def to_signal(tf):
@@ -173,7 +173,7 @@ def build_model(case: Case) -> Model:
     if case.aerodynamics is not None:
         a = case.aerodynamics
         gust = None
-        delay = None
+        ahead = None
         if case.gust is not None:
             gust, gt, gw, gmeta = gust_signal(case)
             mb.meta["gust_t_s"] = gt
@@ -182,14 +182,15 @@ def build_model(case: Case) -> Model:
         # frozen turbulence: a strip further forward (+y) meets the gust earlier
         semichord = 0.5 * a.chord_m
         d = a.reference_axis_from_le_m - semichord  # distance of the midchord ahead of the reference axis
-        if case.gust is not None and a.speed_m_s > 0:
-            from .system import nodal_states_py as nodal_states
+        if case.gust is not None:
+            from .kernels import nodal_states
 
             pre = mb.build()
-            H, _ = nodal_states(np.r_[pre.arrays.eps0, np.zeros(pre.n_ports + pre.arrays.rl_R.shape[0])],
-                                np.zeros(4 * ne + pre.n_ports + pre.arrays.rl_R.shape[0]), pre.arrays)
-            y_mid = H[1::3, 0, 1]
-            delay = (y_mid.max() - y_mid) / a.speed_m_s
+            x = pre.layout.zeros()
+            x[pre.layout.strain] = pre.arrays.beam.eps0
+            H, _ = nodal_states(x, pre.layout.zeros(), pre.arrays)
+            y_mid = H[1::3, 0, 1]  # the strips' positions along the flight direction, undeformed
+            ahead = y_mid.max() - y_mid
         mb.set_aerodynamics(a.density(), a.speed_m_s, semichord, d, a.n_inflow_states, np.radians(a.root_aoa_deg),
-                            np.radians(-a.zero_lift_aoa_deg), a.lift_slope_per_rad, gust, delay)
+                            np.radians(-a.zero_lift_aoa_deg), a.lift_slope_per_rad, gust, ahead)
     return mb.build()

@@ -415,7 +415,7 @@ def compile_kernels(force: bool = typer.Option(False, "--force", help="rebuild e
     (PIEZOWING_AOT_DIR chooses another directory; PIEZOWING_AOT=0 turns it off). Needs a C
     compiler. Modules of other keys (older sources) are removed.
     """
-    from . import aot
+    from . import aot, kernels
 
     path = aot.module_path()
     if check:
@@ -423,7 +423,7 @@ def compile_kernels(force: bool = typer.Option(False, "--force", help="rebuild e
         raise typer.Exit(0 if path.exists() else EXIT_FAILED)
     typer.echo(f"compiling the kernels into {path} ...")
     try:
-        path, secs = aot.build(force=force)
+        path, secs = kernels.build(force=force)
     except Exception as err:  # noqa: BLE001 - a compiler or linker failure: the JIT still works
         typer.echo(f"error: ahead-of-time compile failed ({type(err).__name__}: {err}); "
                    "the kernels will be compiled on first use instead", err=True)

@@ -8,9 +8,9 @@ import numpy as np
 import xarray as xr
 
 from . import __version__
-from .beam.kinematics import forward_into_py
 from .build import unique_nodes
-from .system import PORT_PRESCRIBED, evaluation_workspace_py
+from .kernels import evaluation_workspace, forward_into as _forward_into
+from .piezo.circuits import PORT_PRESCRIBED
 
 COMPONENTS = ["eps_x", "kappa_x", "kappa_y", "kappa_z"]
 STRAIN_UNITS = "eps_x: 1, kappa_x/kappa_y/kappa_z: 1/m"
@@ -31,14 +31,14 @@ def _node_history(X, V, ns, lengths, joints, h_root, idx):
     Xs = np.ascontiguousarray(X[:, :ns], dtype=float)
     Vs = np.ascontiguousarray(V[:, :ns], dtype=float)
     z = np.zeros(ns)
-    _, _, Hdd, Es, Ap = evaluation_workspace_py(ne, ns)[:5]
+    _, _, Hdd, Es, Ap = evaluation_workspace(ne, ns)[:5]
     # the nodes of a chunk of states straight into arrays of the chunk (the root rates stay
     # zero), then the wanted nodes picked out of the whole chunk at once: per state only the call
     chunk = 256
     Hc = np.zeros((chunk, 3 * ne, 4, 3))
     Hdc = np.zeros((chunk, 3 * ne, 4, 3))
     # the compiled entry (or the JIT kernel) chosen once: every call has the first one's types
-    forward_into = forward_into_py.pick(0, Xs[0], Vs[0], z, lengths, joints, h_root, Hc[0], Hdc[0], Hdd, Es, Ap)
+    forward_into = _forward_into.pick(0, Xs[0], Vs[0], z, lengths, joints, h_root, Hc[0], Hdc[0], Hdd, Es, Ap)
     for k0 in range(0, nt, chunk):
         m = min(chunk, nt - k0)
         for k in range(m):
@@ -79,14 +79,14 @@ def static_dataset(case, model, x, v, info: dict) -> xr.Dataset:
     sa = model.arrays
     ns = model.n_strain
     coords, idx = _coords(model)
-    pos, _, frames = _node_history(x[None, :], v[None, :], ns, sa.lengths, sa.joints, sa.h_root, idx)
+    pos, _, frames = _node_history(x[None, :], v[None, :], ns, sa.beam.lengths, sa.beam.joints, sa.beam.h_root, idx)
     ds = xr.Dataset(coords=coords)
     ds["node_s"] = _node_s(model, idx)
     ds["node_position"] = (("node", "xyz"), pos[0], {"units": "m"})
     ds["node_frame"] = (("node", "axis", "xyz"), frames[0], {"units": "1", "long_name": "rows w_x, w_y, w_z"})
     ds["tip_position"] = (("xyz",), pos[0, -1], {"units": "m"})
     ds["strain"] = (("element", "component"), x[:ns].reshape(-1, 4), {"units": STRAIN_UNITS})
-    ds["voltage"] = (("port",), v[ns:ns + model.n_ports], {"units": "V"})
+    ds["voltage"] = (("port",), v[model.layout.port], {"units": "V"})
     ds.attrs.update(_common_attrs(case, {"analysis": "static", **{k: json.dumps(val) for k, val in info.items()}}))
     return ds
 
@@ -108,10 +108,11 @@ def modal_dataset(case, model, res, info: dict) -> xr.Dataset:
 
 def dynamic_dataset(case, model, res) -> xr.Dataset:
     sa = model.arrays
+    lay = model.layout
     ns = model.n_strain
     npo = model.n_ports
     coords, idx = _coords(model)
-    pos, vel, _ = _node_history(res.x, res.v, ns, sa.lengths, sa.joints, sa.h_root, idx)
+    pos, vel, _ = _node_history(res.x, res.v, ns, sa.beam.lengths, sa.beam.joints, sa.beam.h_root, idx)
     ds = xr.Dataset(coords={**coords, "time": ("time", res.t, {"units": "s"})})
     ds["node_s"] = _node_s(model, idx)
     ds["node_position"] = (("time", "node", "xyz"), pos, {"units": "m"})
@@ -120,15 +121,15 @@ def dynamic_dataset(case, model, res) -> xr.Dataset:
     ds["strain"] = (("time", "element", "component"), res.x[:, :ns].reshape(res.t.size, -1, 4), {"units": STRAIN_UNITS})
     ds["strain_rate"] = (("time", "element", "component"), res.v[:, :ns].reshape(res.t.size, -1, 4),
                          {"units": "1/s (eps_x), 1/(m s) (curvatures)"})
-    volt = res.v[:, ns:ns + npo]
+    volt = res.v[:, lay.port]
     ds["voltage"] = (("time", "port"), volt, {"units": "V"})
     # current delivered to the external circuit and power dissipated in it
-    cur = volt @ sa.port_G.T if npo else np.zeros((res.t.size, 0))
-    for k in range(sa.rl_R.shape[0]):
-        cur[:, sa.rl_port[k]] += res.v[:, ns + npo + k]
+    cur = volt @ sa.circuit.port_G.T if npo else np.zeros((res.t.size, 0))
+    for k in range(sa.circuit.rl_R.shape[0]):
+        cur[:, sa.circuit.rl_port[k]] += res.v[:, lay.rl_start + k]
     for p in range(npo):
-        if sa.port_kind[p] == PORT_PRESCRIBED:  # current drawn from the source into the harvester
-            cur[:, p] = -(res.v[:, :ns] @ sa.port_B[p] + sa.port_Cp[p] * res.a[:, ns + p])
+        if sa.circuit.port_kind[p] == PORT_PRESCRIBED:  # current drawn from the source into the harvester
+            cur[:, p] = -(res.v[:, :ns] @ sa.circuit.port_B[p] + sa.circuit.port_Cp[p] * res.a[:, lay.port_start + p])
     ds["current"] = (("time", "port"), cur, {"units": "A", "long_name": "current out of the harvester into its circuit"})
     ds["power"] = (("time", "port"), volt * cur, {"units": "W", "long_name": "instantaneous electrical power out of the harvester"})
     pw_ = volt * cur

@@ -37,11 +37,11 @@ def reference_positions(ds: xr.Dataset) -> np.ndarray:
         model = build_model(case)
         sa = model.arrays
         ns = model.n_strain
-        n = ns + model.n_ports + sa.rl_R.shape[0]
+        n = model.layout.n
         x = np.zeros((1, n))
-        x[0, :ns] = sa.eps0
+        x[0, :ns] = sa.beam.eps0
         idx = unique_nodes(model.n_elements)
-        pos, _, _ = _node_history(x, np.zeros((1, n)), ns, sa.lengths, sa.joints, sa.h_root, idx)
+        pos, _, _ = _node_history(x, np.zeros((1, n)), ns, sa.beam.lengths, sa.beam.joints, sa.beam.h_root, idx)
         if pos.shape[1] == ds.sizes["node"]:
             return pos[0]
     except Exception:  # noqa: BLE001 - any failure: fall back to the stored shape

@@ -22,6 +22,8 @@ real parts (~ +1e-7 1/s) make ``flutter_sweep`` see "unstable" at every speed.
 from __future__ import annotations
 
 import numpy as np
+
+from piezowing.model.parameters import with_flight_condition
 import pytest
 import scipy.linalg as sla
 from scipy.optimize import brentq, curve_fit
@@ -34,7 +36,7 @@ from piezowing.solvers.dynamic import simulate
 from piezowing.solvers.genalpha import GeneralizedAlpha, NewtonSettings
 from piezowing.solvers.stability import eigen, flutter_sweep
 from piezowing.solvers.static import solve_static
-from piezowing.system import nodal_states, sizes
+from piezowing.kernels import nodal_states
 
 L, B = 6.096, 0.9144
 D = -0.34 * B  # midchord 0.17 c behind the axis
@@ -196,7 +198,7 @@ class AssumedModes:
 @pytest.fixture(scope="module")
 def results():
     sa = _builder().build().arrays
-    fr = flutter_sweep(lambda U: sa._replace(aero_U=U), _eq, np.arange(120.0, 171.0, 10.0), tol_m_s=1e-2)
+    fr = flutter_sweep(lambda U: with_flight_condition(sa, speed_m_s=U), _eq, np.arange(120.0, 171.0, 10.0), tol_m_s=1e-2)
     am = AssumedModes(3, 2)
     fs = am.flutter_finite_state(np.linspace(120.0, 170.0, 11))
     th = am.flutter_theodorsen()
@@ -241,12 +243,12 @@ def test_time_marching_brackets_flutter(results, fac):
     sa0 = results["sa"]
     UF, fF = results["fr"].flutter_speed_m_s, results["fr"].flutter_frequency_hz
     U = fac * UF
-    sa = sa0._replace(aero_U=U)
+    sa = with_flight_condition(sa0, speed_m_s=U)
     # small tip perturbation: static shape under a tip force and torque (at this speed), released
     mb = _builder(U=U)
     mb.add_point_load(3 * NE - 1, (0.0, 0.0, 2000.0), (200.0, 0.0, 0.0))
     x0 = solve_static(mb.build().arrays).x
-    n = sizes(sa)[3]
+    n = (sa.layout.n_strain, sa.layout.n_port, sa.layout.n_rl, sa.layout.n)[3]
     lam = eigen(sa, np.zeros(n)).eigenvalues
     lam = lam[lam.imag > 0]
     ev = lam[np.argmin(np.abs(lam.imag / (2 * np.pi) - fF))]  # the flutter branch

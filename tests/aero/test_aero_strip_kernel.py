@@ -1,4 +1,4 @@
-"""Compiled strip aerodynamics (``system.aero_strips``) against the 2-D references.
+"""Compiled strip aerodynamics (``aero.strips.strip_loads_into``) against the 2-D references.
 
 * kernel loads and inflow residual on hand-built nodal kinematics == numpy ``airfoil`` reference;
 * quasi-steady lift and moment of a very stiff wing at a small root angle of attack;
@@ -9,6 +9,8 @@
 from __future__ import annotations
 
 import numpy as np
+
+from piezowing.model.parameters import with_flight_condition
 import pytest
 import scipy.linalg as sla
 
@@ -20,7 +22,8 @@ from piezowing.model import ModelBuilder
 from piezowing.solvers.common import block_scales
 from piezowing.solvers.stability import eigen
 from piezowing.solvers.static import solve_static
-from piezowing.system import aero_strips, sizes, tangent_central
+from piezowing.aero.strips import strip_loads_into
+from piezowing.kernels import tangent_central
 
 RHO = 1.225
 
@@ -48,10 +51,10 @@ def _node_moments(H, F):
 
 
 def _call_kernel(sa, H, Hd, Hdd, lam, lamd):
-    ne = sa.lengths.shape[0]
+    ne = sa.beam.lengths.shape[0]
     F = np.zeros((3 * ne, 4, 3))
     r_in = np.zeros(lam.shape[0])
-    aero_strips(0.0, H, Hd, Hdd, lam, lamd, sa, F, r_in)
+    strip_loads_into(0.0, H, Hd, Hdd, lam, lamd, sa.aero, sa.signals, sa.beam.lengths, F, r_in)
     return F, r_in
 
 
@@ -100,7 +103,7 @@ def test_kernel_equals_numpy_reference_on_known_motion():
         lmc, mmc, dmc = midchord_loads(RHO, b[e], d[e], ydot, zdot, zddot, ad, add, lam0,
                                        drag_zdot_lambda0_term=True)
         lift, mref, drag = reference_axis_loads(lmc, mmc, dmc, d[e])
-        le = sa.lengths[e]
+        le = sa.beam.lengths[e]
         expect_f.append(le * (lift * a0z - drag * a0y))
         expect_m.append(le * mref * a0x)
         f = inflow_forcing(b[e], d[e], ydot, zddot, ad, add)
@@ -124,8 +127,8 @@ def stiff_wing():
     sa = _model(ne, L, np.diag([big, big, big, big]), sectional_mass_matrix(2.0, 0.0, 0.0, 1e-3, 0.0, 1e-3),
                 U, b, d, root_aoa_rad=alpha)
     st = solve_static(sa)
-    ns = sizes(sa)[0]
-    H, _, _, _, _ = forward(st.x[:ns], np.zeros(ns), np.zeros(ns), sa.lengths, sa.joints, sa.h_root)
+    ns = (sa.layout.n_strain, sa.layout.n_port, sa.layout.n_rl, sa.layout.n)[0]
+    H, _, _, _, _ = forward(st.x[:ns], np.zeros(ns), np.zeros(ns), sa.beam.lengths, sa.beam.joints, sa.beam.h_root)
     nin = ne * 6
     F, _ = _call_kernel(sa, H, np.zeros_like(H), np.zeros_like(H), st.v[-nin:], np.zeros(nin))
     return dict(b=b, d=d, U=U, L=L, alpha=alpha, H=H, F=F, lam=st.v[-nin:])
@@ -192,7 +195,7 @@ def test_apparent_mass_lowers_frequencies_full_model():
     vac = mb.build().arrays
     mb.set_aerodynamics(heavy, 0.0, b, 0.0)
     air = mb.build().arrays
-    n0, n1 = sizes(vac)[3], sizes(air)[3]
+    n0, n1 = (vac.layout.n_strain, vac.layout.n_port, vac.layout.n_rl, vac.layout.n)[3], (air.layout.n_strain, air.layout.n_port, air.layout.n_rl, air.layout.n)[3]
     lv = eigen(vac, np.zeros(n0)).eigenvalues
     la = eigen(air, np.zeros(n1)).eigenvalues
     f_vac = np.sort(lv.imag[lv.imag > 0.1]) / (2 * np.pi)  # one of each conjugate pair
@@ -219,12 +222,12 @@ def test_static_divergence_torsion():
     UD = np.sqrt(GJ * (np.pi / (2 * L)) ** 2 / (2 * np.pi * RHO * b * e))
     sa0 = _model(ne, L, np.diag([1e7, GJ, 2e3, 1e5]), sectional_mass_matrix(1.0, 0.0, 0.0, 5e-3, 0.0, 5e-3),
                  0.0, b, d)
-    ns, _, _, n = sizes(sa0)
+    ns, _, _, n = (sa0.layout.n_strain, sa0.layout.n_port, sa0.layout.n_rl, sa0.layout.n)
     z = np.zeros(n)
     xs = block_scales(sa0)
 
     def kss(U):
-        return tangent_central(z, z, z, 0.0, 1.0, 0, xs, sa0._replace(aero_U=U))[:ns, :ns]
+        return tangent_central(z, z, z, 0.0, 1.0, 0, xs, with_flight_condition(sa0, speed_m_s=U))[:ns, :ns]
 
     U1 = 30.0
     K0, K1 = kss(0.0), kss(U1)
@@ -240,7 +243,7 @@ def test_static_divergence_torsion():
     assert abs(UD_model / UD - 1) < 0.01
     # dynamic check: no non-oscillatory root in the right half plane just below, one just above
     for fac, unstable in ((0.99, False), (1.01, True)):
-        sa = sa0._replace(aero_U=fac * UD_model)
+        sa = with_flight_condition(sa0, speed_m_s=fac * UD_model)
         lam = eigen(sa, z).eigenvalues
         real = lam[np.abs(lam.imag) < 1e-6 * np.maximum(np.abs(lam), 1.0)]
         top = real.real.max()

@@ -22,13 +22,13 @@ def _both(eps, lengths, joints, h_root, mass_sec):
 def test_seed_wing_mass_block_at_a_large_deformation():
     sa = build_model(pw.load_case("seed_wing_lco_harvesting")).arrays
     rng = np.random.default_rng(1)
-    ne = sa.lengths.shape[0]
+    ne = sa.beam.lengths.shape[0]
     # curvatures up to 0.1 1/m over a 16 m wing (tip rotations of order a radian), 1 % extension
     eps = np.zeros(4 * ne)
     eps[0::4] = 0.01 * rng.standard_normal(ne)
     for j in (1, 2, 3):
         eps[j::4] = 0.1 * rng.standard_normal(ne)
-    ref, out = _both(eps, sa.lengths, sa.joints, sa.h_root, sa.mass_sec)
+    ref, out = _both(eps, sa.beam.lengths, sa.beam.joints, sa.beam.h_root, sa.beam.mass_sec)
     # the same sums in another order: round-off (8e-16 of the largest entry measured)
     assert np.abs(out - ref).max() < 1e-12 * np.abs(ref).max()
     # symmetric: the element blocks are summed per entry, so to round-off only
@@ -65,7 +65,7 @@ def test_random_chains_with_offsets_and_joints(seed, ne):
 
 
 def _exact_acceleration_columns(sa, x, v):
-    from piezowing.system import mass_columns
+    from piezowing.kernels import mass_columns
 
     return mass_columns(x, v, 0.0, sa)
 
@@ -90,17 +90,17 @@ def test_step_mass_is_the_exact_strain_acceleration_block_with_aerodynamics(whic
     d r / d A by unit differences of the residual (exact: the residual is linear in A), in flow
     at a large deformation: the seed wing, and a swept, kinked, twisted wing with the reference
     axis off mid-chord (the apparent mass's offset terms)."""
-    from piezowing.system import sizes, step_mass_into, step_mass_rows
+    from piezowing.system import step_mass_into, step_mass_rows
 
     case = pw.load_case("seed_wing_lco_harvesting") if which == "seed_wing" else _kinked_wing()
     sa = build_model(case).arrays
-    ns, npo, nrl, n = sizes(sa)
+    ns, npo, nrl, n = (sa.layout.n_strain, sa.layout.n_port, sa.layout.n_rl, sa.layout.n)
     rng = np.random.default_rng(3)
     x = np.zeros(n)
     x[:ns] = np.tile([0.005, 0.05, 0.05, 0.05], ns // 4) * rng.standard_normal(ns)
     v = 0.1 * rng.standard_normal(n)  # rates: the residual's A-columns do not depend on them
     MA = _exact_acceleration_columns(sa, x, v)
-    nst, N = sa.strip_b.shape[0], sa.infl_b.shape[0]
+    nst, N = sa.aero.strip_b.shape[0], sa.aero.infl_b.shape[0]
     assert step_mass_rows(sa) == ns + nst
     M = np.full((ns + nst, ns), np.nan)
     step_mass_into(x[:ns].copy(), sa, M)
@@ -109,26 +109,26 @@ def test_step_mass_is_the_exact_strain_acceleration_block_with_aerodynamics(whic
     assert np.abs(M[:ns] - MA[:ns, :ns]).max() < 1e-11 * scale
     # the apparent mass matters: the structural mass alone is ~10 % off (14 % measured, seed wing)
     Ms = np.zeros((ns, ns))
-    strain_mass_into(x[:ns].copy(), sa.lengths, sa.joints, sa.h_root, sa.mass_sec, Ms)
+    strain_mass_into(x[:ns].copy(), sa.beam.lengths, sa.beam.joints, sa.beam.h_root, sa.beam.mass_sec, Ms)
     assert np.abs(Ms - MA[:ns, :ns]).max() > 0.02 * scale
     # inflow rows: d r_in[e N + i] / d A_strain = b_e c_i G[e]
     i_in = ns + npo + nrl
-    Cg = np.concatenate([sa.strip_b[e] * np.outer(sa.infl_c, M[ns + e]) for e in range(nst)])
+    Cg = np.concatenate([sa.aero.strip_b[e] * np.outer(sa.aero.infl_c, M[ns + e]) for e in range(nst)])
     cin = MA[i_in:i_in + nst * N, :ns]
     assert np.abs(Cg - cin).max() < 1e-11 * np.abs(cin).max()  # round-off (1.3e-13 measured)
 
 
 def test_step_mass_without_aerodynamics_is_the_structural_mass():
-    from piezowing.system import sizes, step_mass_into, step_mass_rows
+    from piezowing.system import step_mass_into, step_mass_rows
 
     sa = build_model(pw.load_case("seed_wing_tip_sine")).arrays
-    ns = sizes(sa)[0]
+    ns = (sa.layout.n_strain, sa.layout.n_port, sa.layout.n_rl, sa.layout.n)[0]
     assert step_mass_rows(sa) == ns  # no inflow states: no gradient rows
     eps = 0.02 * np.random.default_rng(4).standard_normal(ns)
     M = np.zeros((ns, ns))
     step_mass_into(eps, sa, M)
     Ms = np.zeros((ns, ns))
-    strain_mass_into(eps, sa.lengths, sa.joints, sa.h_root, sa.mass_sec, Ms)
+    strain_mass_into(eps, sa.beam.lengths, sa.beam.joints, sa.beam.h_root, sa.beam.mass_sec, Ms)
     # the same code and no aerodynamic terms: equal up to the last bits of differently compiled
     # copies (the two callers are optimized separately)
     assert np.abs(M - Ms).max() <= 1e-14 * np.abs(Ms).max()
@@ -138,6 +138,6 @@ def test_step_mass_rejects_an_array_without_the_gradient_rows():
     from piezowing.system import step_mass_into
 
     sa = build_model(pw.load_case("seed_wing_lco_harvesting")).arrays
-    ns = 4 * sa.lengths.shape[0]
+    ns = 4 * sa.beam.lengths.shape[0]
     with pytest.raises(ValueError, match="step_mass_rows"):
         step_mass_into(np.zeros(ns), sa, np.zeros((ns, ns)))

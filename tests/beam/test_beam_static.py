@@ -25,7 +25,7 @@ import pytest
 from piezowing.beam.section import sectional_mass_matrix
 from piezowing.model import ModelBuilder
 from piezowing.solvers.static import StaticSettings, solve_static
-from piezowing.system import nodal_states
+from piezowing.kernels import nodal_states
 from reference_solutions.elastica import tip_dead_load
 
 L = 1.5  # m

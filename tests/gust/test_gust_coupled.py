@@ -3,7 +3,7 @@
 Run with ``pytest --import-mode=importlib``. Every assertion states its tolerance and why.
 
 Finding (see test_rigid_wing_gust_lift_matches_wagner): the strip kernel
-``piezowing.system.aero_strips`` lets the gust enter only the air-relative normal velocity of the
+``piezowing.aero.strips.strip_loads_into`` lets the gust enter only the air-relative normal velocity of the
 lift, not the Peters inflow forcing, so a rigid wing's lift follows the gust quasi-steadily,
 L = 2 pi rho b U w span, with no circulation lag (neither Wagner nor Kussner).
 """
@@ -23,7 +23,7 @@ from piezowing.ensemble import ensemble_statistics, run_ensemble
 from piezowing.solvers.dynamic import simulate
 from piezowing.solvers.genalpha import GeneralizedAlpha
 from piezowing.studies.gusts import seed_gust_case, total_rms, total_voltage
-from piezowing.system import aero_strips, sizes
+from piezowing.aero.strips import strip_loads_into
 
 # --------------------------------------------------------------------------------------------
 # (a) 1-cosine gust on a rigid-like wing vs Wagner / Kussner convolution
@@ -63,15 +63,16 @@ def rigid_lift():
     case = pw.load_case(_rigid_case())
     model = build_model(case)
     sa = model.arrays
-    ns, npo, nrl, n = sizes(sa)
+    ns, npo, nrl, n = (sa.layout.n_strain, sa.layout.n_port, sa.layout.n_rl, sa.layout.n)
     res = simulate(sa, np.zeros(n), np.zeros(n), T_END, GeneralizedAlpha(DT, 0.5))
     assert res.complete, res.message
     i_in = ns + npo + nrl
     lift = np.zeros(res.t.size)
     for k in range(res.t.size):
-        H, Hd, Hdd, _, _ = forward(res.x[k, :ns], res.v[k, :ns], res.a[k, :ns], sa.lengths, sa.joints, sa.h_root)
-        F = np.zeros((3 * sa.lengths.size, 4, 3))
-        aero_strips(res.t[k], H, Hd, Hdd, res.v[k, i_in:].copy(), res.a[k, i_in:].copy(), sa, F, np.zeros(n - i_in))
+        H, Hd, Hdd, _, _ = forward(res.x[k, :ns], res.v[k, :ns], res.a[k, :ns], sa.beam.lengths, sa.beam.joints, sa.beam.h_root)
+        F = np.zeros((3 * sa.beam.lengths.size, 4, 3))
+        strip_loads_into(res.t[k], H, Hd, Hdd, res.v[k, i_in:].copy(), res.a[k, i_in:].copy(), sa.aero, sa.signals,
+                         sa.beam.lengths, F, np.zeros(n - i_in))
         lift[k] = F[:, 0, 2].sum()  # translational generalized force = the aero force, summed over nodes
     t = res.t
     w = np.interp(t, model.meta["gust_t_s"], model.meta["gust_w_m_s"])
@@ -216,11 +217,12 @@ def test_swept_wing_tip_strip_sees_gust_later():
     le = seg["length_m"] / seg["n_elements"]
     s_mid = (np.arange(seg["n_elements"]) + 0.5) * le
     expected = (s_mid - s_mid[0]) * np.sin(np.radians(sweep)) / case["aerodynamics"]["speed_m_s"]
-    print(f"\n[d] sweep {sweep} deg: tip strip delay {sa.strip_delay[-1]:.4f} s (expected {expected[-1]:.4f} s)")
+    delay = sa.aero.strip_ahead / sa.aero.U  # the kernel's arrival delay of the frozen gust
+    print(f"\n[d] sweep {sweep} deg: tip strip delay {delay[-1]:.4f} s (expected {expected[-1]:.4f} s)")
     # geometry only (undeformed reference line): 1e-9 relative / 1e-12 s absolute is round-off
-    np.testing.assert_allclose(sa.strip_delay, expected, rtol=1e-9, atol=1e-12)
+    np.testing.assert_allclose(delay, expected, rtol=1e-9, atol=1e-12)
     # aft sweep: every outboard strip meets the gust later (strictly increasing delay)
-    assert np.all(np.diff(sa.strip_delay) > 0)
+    assert np.all(np.diff(delay) > 0)
     # unswept: no delay at all (tolerance 1e-12 s: round-off of the node positions)
-    flat = build_model(pw.load_case(seed_gust_case("strong", seed=0, t_end_s=2.0))).arrays.strip_delay
+    flat = build_model(pw.load_case(seed_gust_case("strong", seed=0, t_end_s=2.0))).arrays.aero.strip_ahead
     assert np.abs(flat).max() < 1e-12

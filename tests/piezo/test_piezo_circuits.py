@@ -27,7 +27,7 @@ from piezowing.beam.kinematics import positions
 from piezowing.beam.section import sectional_mass_matrix
 from piezowing.model import ModelBuilder
 from piezowing.piezo.harvester import harvester_port
-from piezowing.signals import Constant
+from piezowing.loads.signals import Constant
 from piezowing.solvers.frequency import frequency_response
 from piezowing.solvers.modal import solve_modal
 from piezowing.solvers.static import solve_static
@@ -111,7 +111,7 @@ def test_open_circuit_shift_predicted_by_coupling():
     sa = m_open.arrays
     sc = solve_modal(sa, x0(m_open), n_modes=3, circuit="short")
     oc = solve_modal(sa, x0(m_open), n_modes=3, circuit="open")
-    B = sa.port_B[0]
+    B = sa.circuit.port_B[0]
     pred = np.sqrt(sc.omega_rad_s**2 + (sc.strain_shapes @ B) ** 2 / P.C_p) / TWO_PI
     # FRF peaks of |v| with R = 1e9: dense grid (0.002 Hz) around the predicted value + parabola
     peaks = []
@@ -268,11 +268,11 @@ def test_static_prescribed_voltage_curvature_exact_and_mesh_independent():
         covered = range(ne // 2)
         m, st = seed_static(ne, covered, v)
         eps = st.x[: 4 * ne].reshape(ne, 4)
-        B = m.arrays.port_B[0][2::4]
+        B = m.arrays.circuit.port_B[0][2::4]
         print(f"  ne = {ne:2d}: kappa_y covered {eps[: ne // 2, 2].min():.9e} .. {eps[: ne // 2, 2].max():.9e}, "
               f"uncovered max |kappa| {np.abs(eps[ne // 2:]).max():.1e}, other strains {np.abs(eps[:, [0, 1, 3]]).max():.1e}")
         assert np.allclose(eps[: ne // 2, 2], kappa, rtol=1e-9, atol=0)  # exact (static strain eq. is linear)
-        assert np.allclose(eps[: ne // 2, 2], B[: ne // 2] * v / (SEED_K[2, 2] * m.arrays.lengths[: ne // 2]), rtol=1e-9)
+        assert np.allclose(eps[: ne // 2, 2], B[: ne // 2] * v / (SEED_K[2, 2] * m.arrays.beam.lengths[: ne // 2]), rtol=1e-9)
         assert np.abs(eps[ne // 2:]).max() < 1e-9 * abs(kappa)  # no load on the uncovered half
         assert np.abs(eps[:, [0, 1, 3]]).max() < 1e-9 * abs(kappa)  # only flat bending is actuated
         assert abs(st.v[4 * ne] - v) < 1e-9 * v  # the port holds the prescribed voltage
@@ -285,7 +285,7 @@ def test_static_actuation_large_voltage_nonlinear_tip():
     for v in (1e2, 1e3, 1e4, 2e4, 5e4):
         m, st = seed_static(ne, range(ne), v)
         sa = m.arrays
-        H, _ = positions(st.x[: 4 * ne], sa.lengths, sa.joints, sa.h_root)
+        H, _ = positions(st.x[: 4 * ne], sa.beam.lengths, sa.beam.joints, sa.beam.h_root)
         tip = H[3 * ne - 1, 0]
         k = float(st.x[2])
         th = k * SEED_L

@@ -25,7 +25,7 @@ from scipy.optimize import brentq
 
 from piezowing.beam.section import sectional_mass_matrix
 from piezowing.model import ModelBuilder
-from piezowing.signals import Sine
+from piezowing.loads.signals import Sine
 from piezowing.solvers.dynamic import simulate
 from piezowing.solvers.frequency import frequency_response
 from piezowing.solvers.genalpha import GeneralizedAlpha, NewtonSettings
@@ -113,10 +113,10 @@ def test_section_mapping():
     m = unimorph_model(10, 1e5)
     sa = m.arrays
     # total coupling: sum_e B_e kappa_e = e31 b h_pc * (slope at L) for kappa = -w'' (sign only)
-    assert abs(abs(sa.port_B[0].sum()) - abs(P.vartheta) * P.L) <= 1e-12 * abs(P.vartheta) * P.L  # exact bookkeeping
-    assert sa.port_Cp[0] == pytest.approx(P.C_p, rel=1e-14)  # C_p passed through unchanged
-    assert np.allclose(sa.damping, P.stiffness_damping * sa.stiffness, rtol=1e-14)  # C = mu K
-    assert np.all(sa.mass_damping == P.mass_damping)  # alpha = c_a / m
+    assert abs(abs(sa.circuit.port_B[0].sum()) - abs(P.vartheta) * P.L) <= 1e-12 * abs(P.vartheta) * P.L  # exact bookkeeping
+    assert sa.circuit.port_Cp[0] == pytest.approx(P.C_p, rel=1e-14)  # C_p passed through unchanged
+    assert np.allclose(sa.beam.damping, P.stiffness_damping * sa.beam.stiffness, rtol=1e-14)  # C = mu K
+    assert np.all(sa.beam.mass_damping == P.mass_damping)  # alpha = c_a / m
 
 
 def test_frf_mesh_convergence_and_closed_form():

@@ -183,7 +183,7 @@ def test_shaker_current_matches_frequency_response(freq):
         amp_dyn, resid = _harmonic_amplitude(t, w.values, freq)
         model = build_model(case)
         sa = model.arrays
-        n = model.n_strain + model.n_ports + sa.rl_R.shape[0]
+        n = model.n_strain + model.n_ports + sa.circuit.rl_R.shape[0]
         fr = frequency_response(sa, np.zeros(n), [freq], direction=case.loads.base_excitation.direction)
         amp_lin = abs(fr.current[0, 0]) * acc
         v_lin = abs(fr.voltage[0, 0]) * acc

@@ -24,13 +24,13 @@ import pytest
 
 from piezowing.beam.section import sectional_mass_matrix
 from piezowing.model import ModelBuilder
-from piezowing.signals import Constant, Sine
+from piezowing.loads.signals import Constant, Sine
 from piezowing.solvers.dynamic import simulate
 from piezowing.solvers.genalpha import GeneralizedAlpha, NewtonSettings, StepControl
 from piezowing.solvers.modal import solve_modal
 from piezowing.solvers.reference import integrate_reference
 from piezowing.solvers.static import solve_static
-from piezowing.system import nodal_states
+from piezowing.kernels import nodal_states
 from reference_solutions.cantilever import base_excitation_tip_response, bending_frequencies
 
 L = 1.0
@@ -231,7 +231,7 @@ def test_stored_energies_are_those_of_the_stored_states(released_beam):
     """The step loop evaluates the kinetic energy at stored states only (the powers every step):
     the stored energies equal a direct evaluation at each stored state, and the accumulated
     works do not depend on how often states are stored."""
-    from piezowing.system import powers
+    from piezowing.kernels import powers
 
     sa, x0, T1 = released_beam
     args = (sa, x0, np.zeros_like(x0), 2 * T1, GeneralizedAlpha(T1 / 100, 0.9), NewtonSettings())

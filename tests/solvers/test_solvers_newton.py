@@ -104,7 +104,7 @@ def test_newton_settings_reject_negative_counts():
 
 def test_inverse_into_pivots_and_reports_singular_matrices():
     """The written-out Gauss-Jordan inverse (no LAPACK binding) against numpy.linalg.inv."""
-    from piezowing.solvers.genalpha import inverse_into
+    from piezowing.solvers.linalg import inverse_into
 
     rng = np.random.default_rng(3)
     n = 60
@@ -161,7 +161,7 @@ def test_lu_factor_and_solve_against_numpy():
     """The written-out LU (four rows per pass, partial pivoting) against LAPACK's solve."""
     from numba import njit
 
-    from piezowing.solvers.genalpha import lu_factor_into, lu_solve_into
+    from piezowing.solvers.linalg import lu_factor_into, lu_solve_into
 
     @njit
     def solve(A, b):  # the kernels have no Python entry
@@ -198,7 +198,7 @@ def test_schur_solve_equals_the_dense_solve():
     structure."""
     from numba import njit
 
-    from piezowing.solvers.genalpha import lu_factor_into, row_envelopes, schur_parts, schur_solve_columns_into
+    from piezowing.solvers.linalg import lu_factor_into, row_envelopes, schur_parts, schur_solve_columns_into
 
     @njit
     def solve(S, ns, r, dM):
@@ -245,7 +245,7 @@ def test_block_diagonal_inverse(coupled):
     breaks the pattern, against numpy."""
     from numba import njit
 
-    from piezowing.solvers.genalpha import _block_diagonal_inverse
+    from piezowing.solvers.linalg import _block_diagonal_inverse
 
     @njit
     def inv(D):
@@ -348,13 +348,14 @@ def test_step_matrix_is_the_schur_complement_of_the_moved_tangent(circuit):
     R-L branches (their states sit between the ports and the inflow) and without."""
     from piezowing.solvers.genalpha import _inflow_directions, _step_matrix
     from piezowing.studies.seed_wing import _with
-    from piezowing.system import mass_columns, sizes, step_mass_into, tangent_fd
+    from piezowing.kernels import mass_columns, tangent_fd
+    from piezowing.system import step_mass_into
 
     case = pw.load_case("seed_wing_lco_harvesting")
     if circuit == "rl_shunt":
         case = _with(case, **{"circuits.0.kind": "rl_shunt", "circuits.0.inductance_H": 50.0})
     sa = build_model(case).arrays
-    ns, npo, nrl, n = sizes(sa)
+    ns, npo, nrl, n = (sa.layout.n_strain, sa.layout.n_port, sa.layout.n_rl, sa.layout.n)
     assert nrl == (npo if circuit == "rl_shunt" else 0)
     rng = np.random.default_rng(7)
     x1 = np.zeros(n)
@@ -374,14 +375,14 @@ def test_step_matrix_is_the_schur_complement_of_the_moved_tangent(circuit):
 
     Zref, Di, BDi, DiC = blocks(S1)
     Z2, _, _, DiC2 = blocks(S2)
-    nst = sa.strip_b.shape[0]
+    nst = sa.aero.strip_b.shape[0]
     Mref = np.zeros((ns + nst, ns))
     Mnow = np.zeros((ns + nst, ns))
     step_mass_into(x1[:ns].copy(), sa, Mref)
     step_mass_into(x2[:ns].copy(), sa, Mnow)
     beta_s = np.zeros((nst, ns))
     delta_s = np.zeros((nst, n - ns))
-    _inflow_directions(BDi, Di, sa, ns, npo + nrl, beta_s, delta_s)
+    _inflow_directions(BDi, Di, sa.aero, ns, npo + nrl, beta_s, delta_s)
     Z = np.empty((ns, ns))
     DiCsT = np.empty((ns, n - ns))  # D^-1 C by columns, as the loop keeps it
     _step_matrix(Zref, Mnow, Mref, np.ascontiguousarray(DiC.T), beta_s, delta_s, True, Z, DiCsT, np.empty((nst, ns)))

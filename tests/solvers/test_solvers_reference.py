@@ -9,7 +9,7 @@ from piezowing.beam.section import sectional_mass_matrix
 from piezowing.model import ModelBuilder
 from piezowing.solvers.modal import solve_modal
 from piezowing.solvers.reference import integrate_reference, reference_acceleration
-from piezowing.system import residual
+from piezowing.kernels import residual
 
 L = 1.0
 K_SEC = np.diag([1.0e6, 50.0, 100.0, 2000.0])

@@ -8,7 +8,7 @@ from piezowing.model import ModelBuilder
 from piezowing.solvers.dynamic import simulate
 from piezowing.solvers.genalpha import GeneralizedAlpha, NewtonSettings, StepControl
 from piezowing.solvers.static import solve_static
-from piezowing.system import nodal_states
+from piezowing.kernels import nodal_states
 
 EI = 100.0
 

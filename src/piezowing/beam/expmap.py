@@ -23,7 +23,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from piezowing._jit import njit
+from .._jit import njit
 
 _SERIES_X = 4.0
 _NTERMS = 16

@@ -1,6 +1,6 @@
 """Kinematic chain of the strain-based beam: nodal positions/frames, Jacobians, adjoints.
 
-Layout (FORMULATION.md secs. 1-3): ``ne`` elements, 3 nodes each at ``s = 0, l/2, l`` (joint nodes
+Layout: ``ne`` elements, 3 nodes each at ``s = 0, l/2, l`` (joint nodes
 are duplicated, node ``3e + k``). Each node carries ``H = [p; w_x; w_y; w_z]`` (4 x 3, resolved in
 the root frame B). Element ``e`` starts from ``H_{e,0} = G_e H_{e-1,2}`` where ``G_e`` is the fixed
 joint rotation ``blockdiag(1, Q_e)`` (``G_0`` acts on the prescribed root ``H_root``).
@@ -17,9 +17,7 @@ Everything here is O(ne) per call except the full Jacobians, which are O(ne^2):
 from __future__ import annotations
 
 import numpy as np
-from piezowing._jit import njit
-
-from .. import aot as _aot
+from .._jit import njit
 
 from .expmap import (
     N_BASIS,
@@ -371,10 +369,3 @@ def mass_matrix(J, lengths, mass_sec):
                             MJ[aa] += Ms[aa, bb] * Jm[bb]
                 Mff[:nc, :nc] += W[k, m] * (Jk.T @ MJ.reshape(12, nc))
     return Mff
-
-
-# Python-side entries: the ahead-of-time compiled kernels where built (piezowing.aot), else the JIT
-# kernels above
-forward_into_py = _aot.entry("forward_into", forward_into)
-jacobian_py = _aot.entry("jacobian", jacobian)
-mass_matrix_py = _aot.entry("mass_matrix", mass_matrix)

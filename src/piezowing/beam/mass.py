@@ -27,7 +27,7 @@ between tangent refreshes; checked against :func:`~piezowing.beam.kinematics.mas
 from __future__ import annotations
 
 import numpy as np
-from piezowing._jit import njit
+from .._jit import njit
 
 from .expmap import _coeffs, _fill_lin, is_identity4, mm43_into, mm_a_into
 

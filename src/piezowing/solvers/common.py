@@ -6,7 +6,7 @@ import contextlib
 
 import numpy as np
 
-from ..system import SystemArrays, sizes
+from ..model.parameters import SystemArrays
 
 
 class SolverError(RuntimeError):
@@ -19,24 +19,24 @@ class SolverError(RuntimeError):
 
 def block_scales(sa: SystemArrays, strain=1e-3, voltage=1.0, current=1e-3, inflow=1e-2) -> np.ndarray:
     """Characteristic size of each coordinate (for finite-difference steps)."""
-    ns, npo, nrl, n = sizes(sa)
-    xs = np.empty(n)
-    xs[:ns] = strain
-    xs[ns : ns + npo] = voltage * 1e-3  # flux linkage ~ V s
-    xs[ns + npo : ns + npo + nrl] = current * 1e-3  # charge ~ A s
-    xs[ns + npo + nrl :] = inflow * 1e-3  # integral of inflow ~ m
+    lay = sa.layout
+    xs = np.empty(lay.n)
+    xs[lay.strain] = strain
+    xs[lay.port] = voltage * 1e-3  # flux linkage ~ V s
+    xs[lay.rl] = current * 1e-3  # charge ~ A s
+    xs[lay.inflow] = inflow * 1e-3  # integral of inflow ~ m
     return xs
 
 
 def rate_atol(sa: SystemArrays, strain_rate: float, voltage: float, current: float,
               inflow: float = 1e-6) -> np.ndarray:
     """Absolute tolerances on the rates: strain rate, voltage (V), current (A), inflow (m/s)."""
-    ns, npo, nrl, n = sizes(sa)
-    at = np.empty(n)
-    at[:ns] = strain_rate
-    at[ns : ns + npo] = voltage
-    at[ns + npo : ns + npo + nrl] = current
-    at[ns + npo + nrl :] = inflow
+    lay = sa.layout
+    at = np.empty(lay.n)
+    at[lay.strain] = strain_rate
+    at[lay.port] = voltage
+    at[lay.rl] = current
+    at[lay.inflow] = inflow
     return at
 
 

@@ -11,10 +11,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..system import (PORT_PRESCRIBED, SystemArrays, mass_columns, n_inflow, powers, residual, signal_py, sizes,
-                      step_mass_rows, tangent_fd_into)
+from ..kernels import march, march_adaptive, mass_columns, powers, residual, signal, tangent_fd_into
+from ..model.parameters import SystemArrays
+from ..piezo.circuits import PORT_PRESCRIBED
+from ..system import step_mass_rows
 from .common import SolverError, block_scales, rate_atol, single_thread_blas
-from .genalpha import PREDICTORS, GeneralizedAlpha, NewtonSettings, StepControl, march, march_adaptive_py
+from .genalpha import PREDICTORS, GeneralizedAlpha, NewtonSettings, StepControl
 
 STATUS_TEXT = {0: "complete", 1: "Newton iteration failed to converge", 2: "state became non-finite",
                3: "interrupted by user"}
@@ -41,7 +43,7 @@ class DynamicResult:
 
 def consistent_acceleration(sa: SystemArrays, x0, v0, t0=0.0) -> np.ndarray:
     """Solve r(x0, v0, a0) = 0 for a0 (rows without inertia, e.g. prescribed ports, give a0 = 0)."""
-    ns, npo, nrl, n = sizes(sa)
+    n = sa.layout.n
     a0 = np.zeros(n)
     r0 = residual(x0, v0, a0, t0, 1.0, sa)
     Ma = mass_columns(np.asarray(x0, float), np.asarray(v0, float), t0, sa)
@@ -54,25 +56,18 @@ def consistent_acceleration(sa: SystemArrays, x0, v0, t0=0.0) -> np.ndarray:
 
 def _newton_arrays(sa: SystemArrays, newton: NewtonSettings):
     """Absolute rate tolerances, coordinate scales and state-block boundaries for the Newton loop."""
-    from ..system import n_inflow
-
-    ns, npo, nrl, n = sizes(sa)
     atol = rate_atol(sa, newton.atol_strain_rate, newton.atol_voltage_V, newton.atol_current_A, newton.atol_inflow_m_s)
-    blocks = np.array([0, ns, ns + npo, ns + npo + nrl, ns + npo + nrl + n_inflow(sa)], dtype=np.int64)
-    return atol, block_scales(sa), blocks
+    return atol, block_scales(sa), sa.layout.block_starts()
 
 
 def _initial_state(sa: SystemArrays, x0, v0, t0_s: float):
     """Copies of the initial coordinates and rates, prescribed port voltages set to their signal."""
-    ns, npo, nrl, n = sizes(sa)
-    x = np.asarray(x0, float).copy()
-    v = np.asarray(v0, float).copy()
-    if x.shape != (n,) or v.shape != (n,):
-        raise ValueError(f"x0 and v0 must have {n} entries (strains, ports, R-L branches, inflow), "
-                         f"got {x.shape} and {v.shape}")
-    for p in range(npo):
-        if sa.port_kind[p] == PORT_PRESCRIBED:
-            v[ns + p] = signal_py(int(sa.port_sig[p]), t0_s, sa.sig_kind, sa.sig_par, sa.sig_t, sa.sig_v)
+    lay = sa.layout
+    x = lay.check("x0", x0)
+    v = lay.check("v0", v0)
+    for p in range(lay.n_port):
+        if sa.circuit.port_kind[p] == PORT_PRESCRIBED:
+            v[lay.port_start + p] = signal(int(sa.circuit.port_sig[p]), float(t0_s), sa.signals)
     return x, v
 
 
@@ -93,7 +88,8 @@ def simulate(sa: SystemArrays, x0: np.ndarray, v0: np.ndarray, t_end_s: float,
         if not energy:
             raise ValueError("energy=False is available for fixed steps only")
         return _simulate_adaptive(sa, x0, v0, t_end_s, integrator, newton, step_control, t0_s, progress)
-    ns, npo, nrl, n = sizes(sa)
+    ns = sa.layout.n_strain
+    n = sa.layout.n
     if not t_end_s > t0_s:
         raise ValueError(f"t_end_s ({t_end_s}) must exceed the start time ({t0_s})")
     if output_every < 1:
@@ -184,7 +180,8 @@ def simulate(sa: SystemArrays, x0: np.ndarray, v0: np.ndarray, t_end_s: float,
 
 
 def _simulate_adaptive(sa, x0, v0, t_end_s, integrator, newton, sc, t0_s, progress):
-    ns, npo, nrl, n = sizes(sa)
+    ns = sa.layout.n_strain
+    n = sa.layout.n
     if not t_end_s > t0_s:
         raise ValueError(f"t_end_s ({t_end_s}) must exceed the start time ({t0_s})")
     am, af, beta, gamma = integrator.coefficients
@@ -214,7 +211,7 @@ def _simulate_adaptive(sa, x0, v0, t_end_s, integrator, newton, sc, t0_s, progre
             while t < t_end_s - 1e-14:
                 m = 2000
                 bt, bx, bv, ba, be = np.zeros(m), np.zeros((m, n)), np.zeros((m, n)), np.zeros((m, n)), np.zeros((m, 7))
-                status, k, t, i_out, h, nr, ni = march_adaptive_py(
+                status, k, t, i_out, h, nr, ni = march_adaptive(
                     x, v, a, at, t, h, t_end_s, am, af, beta, gamma, newton.rtol, newton.max_iter, newton.contraction,
                     newton.kappa, atol, xs, W, p_prev, sa, bt, bx, bv, ba, be, 0, blocks, sc.rtol, e_atol, sc.dt_min_s, sc.dt_max_s,
                     sc.safety, sc.shrink, sc.grow, m, newton.broyden)

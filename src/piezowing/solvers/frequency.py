@@ -13,8 +13,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..beam.kinematics import jacobian_py
-from ..system import mass_columns, PORT_PRESCRIBED, SystemArrays, residual, sizes, tangent_central_py
+from ..kernels import jacobian, mass_columns, residual, tangent_central
+from ..model.parameters import SystemArrays, with_base_acceleration
+from ..piezo.circuits import PORT_PRESCRIBED
 from .common import block_scales, single_thread_blas
 
 
@@ -33,33 +34,36 @@ def linearize(sa: SystemArrays, x_eq: np.ndarray, v_eq: np.ndarray | None = None
 
     ``v_eq`` defaults to zero rates; port voltages of an actuated equilibrium go there.
     """
-    ns, npo, nrl, n = sizes(sa)
+    lay = sa.layout
+    ns, npo, nrl, n = lay.n_strain, lay.n_port, lay.n_rl, lay.n
     x_eq = np.asarray(x_eq, float)
     v = np.zeros(n) if v_eq is None else np.asarray(v_eq, float)
     z = np.zeros(n)
     xs = block_scales(sa)
     with single_thread_blas():
-        K = tangent_central_py(x_eq, v, z, t, 1.0, 0, xs, sa)
-        C = tangent_central_py(x_eq, v, z, t, 1.0, 1, xs, sa)
+        K = tangent_central(x_eq, v, z, t, 1.0, 0, xs, sa)
+        C = tangent_central(x_eq, v, z, t, 1.0, 1, xs, sa)
         M = mass_columns(x_eq, v, t, sa)
     return M, C, K
 
 
 def base_influence(sa: SystemArrays, x_eq: np.ndarray, direction, t: float = 0.0) -> np.ndarray:
     """dr/d(a_b): residual change for a unit base acceleration (exactly linear)."""
-    ns, npo, nrl, n = sizes(sa)
+    lay = sa.layout
+    ns, npo, nrl, n = lay.n_strain, lay.n_port, lay.n_rl, lay.n
     d = np.asarray(direction, float)
     z = np.zeros(n)
-    on = sa._replace(base_dir=d, base_sig=-1, gravity=np.zeros(3))
-    off = sa._replace(base_dir=np.zeros(3), base_sig=-1, gravity=np.zeros(3))
+    on = with_base_acceleration(sa, d)
+    off = with_base_acceleration(sa)
     return residual(x_eq, z, z, t, 1.0, on) - residual(x_eq, z, z, t, 1.0, off)
 
 
 def load_influence(sa: SystemArrays, x_eq: np.ndarray, t: float = 0.0) -> np.ndarray:
     """dr/d(load factor) of the point and distributed loads of ``sa`` (gravity excluded)."""
-    ns, npo, nrl, n = sizes(sa)
+    lay = sa.layout
+    ns, npo, nrl, n = lay.n_strain, lay.n_port, lay.n_rl, lay.n
     z = np.zeros(n)
-    s0 = sa._replace(gravity=np.zeros(3), base_dir=np.zeros(3), base_sig=-1)
+    s0 = with_base_acceleration(sa)
     return residual(x_eq, z, z, t, 1.0, s0) - residual(x_eq, z, z, t, 0.0, s0)
 
 
@@ -73,14 +77,15 @@ def frequency_response(sa: SystemArrays, x_eq: np.ndarray, frequency_hz, directi
     f = np.atleast_1d(np.asarray(frequency_hz, float))
     if np.any(f <= 0) or not np.all(np.isfinite(f)):
         raise ValueError("frequency_hz must be positive and finite")
-    ns, npo, nrl, n = sizes(sa)
+    lay = sa.layout
+    ns, npo, nrl, n = lay.n_strain, lay.n_port, lay.n_rl, lay.n
     x_eq = np.asarray(x_eq, float)
     M, C, K = linearize(sa, x_eq)
     b = base_influence(sa, x_eq, direction) if input_vector is None else np.asarray(input_vector, float)
     # prescribed-voltage rows act on V; open-ended coordinates (flux, charge) have no stiffness,
     # the algebra in omega handles them exactly
-    J = jacobian_py(x_eq[:ns], sa.lengths, sa.joints, sa.h_root)
-    tip = 3 * sa.lengths.shape[0] - 1 if tip_node is None else tip_node
+    J = jacobian(x_eq[:ns], sa.beam.lengths, sa.beam.joints, sa.beam.h_root)
+    tip = 3 * sa.beam.lengths.shape[0] - 1 if tip_node is None else tip_node
     Jp = J[tip, 0]  # (3, ns)
     X = np.zeros((f.size, n), complex)
     with single_thread_blas():
@@ -89,13 +94,13 @@ def frequency_response(sa: SystemArrays, x_eq: np.ndarray, frequency_hz, directi
             X[k] = np.linalg.solve(K + 1j * w * C - w * w * M, -b)
     w = 2 * np.pi * f[:, None]
     V = 1j * w * X
-    volt = V[:, ns:ns + npo]
-    cur = volt @ sa.port_G.T
+    volt = V[:, lay.port]
+    cur = volt @ sa.circuit.port_G.T
     for k in range(nrl):
-        cur[:, sa.rl_port[k]] += V[:, ns + npo + k]
+        cur[:, sa.circuit.rl_port[k]] += V[:, lay.rl_start + k]
     for p in range(npo):
-        if sa.port_kind[p] == PORT_PRESCRIBED:
-            cur[:, p] = -(V[:, :ns] @ sa.port_B[p] + sa.port_Cp[p] * 1j * w[:, 0] * volt[:, p])
+        if sa.circuit.port_kind[p] == PORT_PRESCRIBED:
+            cur[:, p] = -(V[:, :ns] @ sa.circuit.port_B[p] + sa.circuit.port_Cp[p] * 1j * w[:, 0] * volt[:, p])
     power = 0.5 * np.real(volt * np.conj(cur))
     tipd = X[:, :ns] @ Jp.T
     return FrequencyResponse(f, volt, cur, power, tipd, X)

@@ -1,8 +1,10 @@
-"""Modal analysis about a static equilibrium.
+"""Modal analysis about a static equilibrium: the modes of the structure in vacuo.
 
 The mass matrix is the analytic ``M_FF = J^T M J``; the stiffness is the tangent of the static
 residual (elastic plus geometric stiffness of the loads present at the equilibrium). Electrical
-ports are either shorted (v = 0) or open (charge condensed: ``K + B B^T / C_p``).
+ports are either shorted (v = 0) or open (charge condensed: ``K + B B^T / C_p``). Aerodynamic
+loads are left out of the linearization (the equilibrium itself may include them): aeroelastic
+modes are the eigenvalues of :mod:`piezowing.solvers.stability`.
 """
 
 from __future__ import annotations
@@ -12,8 +14,8 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.linalg as sla
 
-from ..beam.kinematics import jacobian_py, mass_matrix_py
-from ..system import SystemArrays, sizes, tangent_central_py
+from ..kernels import jacobian, mass_matrix, tangent_central
+from ..model.parameters import SystemArrays, without_aerodynamics
 from .common import block_scales, single_thread_blas
 
 
@@ -29,23 +31,33 @@ class ModalResult:
 
 def solve_modal(sa: SystemArrays, x_eq: np.ndarray, v_eq: np.ndarray | None = None, n_modes: int = 10,
                 circuit: str = "short", t: float = 0.0) -> ModalResult:
-    """Undamped modes of the structure linearized about ``x_eq`` (strains) ."""
+    """Undamped modes of the structure in vacuo, linearized about the state ``x_eq`` (the whole
+    state of ``sa``'s layout, or of the layout without inflow states)."""
     if circuit not in ("short", "open"):
         raise ValueError(f"circuit must be 'short' or 'open', got {circuit!r}")
-    ns, npo, nrl, n = sizes(sa)
+    full = sa.layout
+    sa = without_aerodynamics(sa)
+    x_eq = np.asarray(x_eq, float)
+    if x_eq.shape not in ((full.n,), (sa.layout.n,)):
+        raise ValueError(f"x_eq must have {full.n} entries ({full.describe()}), got shape {x_eq.shape}")
+    x_eq = x_eq[: sa.layout.n].copy()
+    if v_eq is not None:
+        v_eq = np.asarray(v_eq, float)[: sa.layout.n]
+    lay = sa.layout
+    ns, npo, nrl, n = lay.n_strain, lay.n_port, lay.n_rl, lay.n
     if n_modes < 1:
         raise ValueError("n_modes must be >= 1")
     n_modes = min(n_modes, ns)
     v = np.zeros(n) if v_eq is None else np.asarray(v_eq, float).copy()
     v[:ns] = 0.0
     with single_thread_blas():
-        K = tangent_central_py(np.asarray(x_eq, float), v, np.zeros(n), t, 1.0, 0, block_scales(sa), sa)[:ns, :ns]
+        K = tangent_central(np.asarray(x_eq, float), v, np.zeros(n), t, 1.0, 0, block_scales(sa), sa)[:ns, :ns]
         K = 0.5 * (K + K.T)  # conservative loads: symmetric up to differencing error
         if circuit == "open":
             for p in range(npo):
-                K = K + np.outer(sa.port_B[p], sa.port_B[p]) / sa.port_Cp[p]
-        J = jacobian_py(np.asarray(x_eq[:ns], float), sa.lengths, sa.joints, sa.h_root)
-        M = mass_matrix_py(J, sa.lengths, sa.mass_sec)
+                K = K + np.outer(sa.circuit.port_B[p], sa.circuit.port_B[p]) / sa.circuit.port_Cp[p]
+        J = jacobian(np.asarray(x_eq[:ns], float), sa.beam.lengths, sa.beam.joints, sa.beam.h_root)
+        M = mass_matrix(J, sa.beam.lengths, sa.beam.mass_sec)
         M = 0.5 * (M + M.T)
         # M_FF in strain coordinates is badly conditioned on fine meshes (cond ~1e14 at 160
         # elements): when K is positive definite solve M phi = (1/omega^2) K phi for the largest

@@ -24,8 +24,8 @@ import numpy as np
 import scipy.linalg as sla
 from scipy.integrate import solve_ivp
 
-from ..beam.kinematics import jacobian_py, mass_matrix_py
-from ..system import SystemArrays, residual, sizes, tangent_central_py
+from ..kernels import jacobian, mass_matrix, residual, tangent_central
+from ..model.parameters import SystemArrays
 from .common import SolverError, block_scales, single_thread_blas
 
 __all__ = ["integrate_reference", "integrate_reference_coupled", "reference_acceleration"]
@@ -34,7 +34,8 @@ _METHODS = ("BDF", "Radau")
 
 
 def _check_structural(sa: SystemArrays) -> int:
-    ns, npo, nrl, n = sizes(sa)
+    lay = sa.layout
+    ns, npo, nrl, n = lay.n_strain, lay.n_port, lay.n_rl, lay.n
     if npo or nrl:
         raise ValueError(
             f"integrate_reference supports only models without electrical ports: this model has "
@@ -64,7 +65,7 @@ def reference_acceleration(sa: SystemArrays, x: np.ndarray, v: np.ndarray, t: fl
     x = np.ascontiguousarray(x, dtype=float)
     v = np.ascontiguousarray(v, dtype=float)
     r = residual(x, v, np.zeros(ns), float(t), 1.0, sa)
-    M = mass_matrix_py(jacobian_py(x, sa.lengths, sa.joints, sa.h_root), sa.lengths, sa.mass_sec)
+    M = mass_matrix(jacobian(x, sa.beam.lengths, sa.beam.joints, sa.beam.h_root), sa.beam.lengths, sa.beam.mass_sec)
     return -sla.solve(M, r, assume_a="pos", check_finite=False)
 
 
@@ -157,7 +158,7 @@ def integrate_reference(sa: SystemArrays, x0: np.ndarray, v0: np.ndarray, t_end_
     zero = np.zeros(ns)
 
     def _mass(x):
-        M = mass_matrix_py(jacobian_py(x, sa.lengths, sa.joints, sa.h_root), sa.lengths, sa.mass_sec)
+        M = mass_matrix(jacobian(x, sa.beam.lengths, sa.beam.joints, sa.beam.h_root), sa.beam.lengths, sa.beam.mass_sec)
         return sla.cho_factor(0.5 * (M + M.T), check_finite=False)
 
     def rhs(t, y):
@@ -172,8 +173,8 @@ def integrate_reference(sa: SystemArrays, x0: np.ndarray, v0: np.ndarray, t_end_
         v = np.ascontiguousarray(y[ns:])
         c = _mass(x)
         a = -sla.cho_solve(c, residual(x, v, zero, t, 1.0, sa), check_finite=False)
-        rx = tangent_central_py(x, v, a, t, 1.0, 0, xs, sa)
-        rv = tangent_central_py(x, v, a, t, 1.0, 1, xs, sa)
+        rx = tangent_central(x, v, a, t, 1.0, 0, xs, sa)
+        rv = tangent_central(x, v, a, t, 1.0, 1, xs, sa)
         Jf = np.zeros((2 * ns, 2 * ns))
         Jf[:ns, ns:] = np.eye(ns)
         Jf[ns:, :ns] = -sla.cho_solve(c, rx, check_finite=False)
@@ -207,12 +208,15 @@ def integrate_reference_coupled(sa: SystemArrays, x0: np.ndarray, v0: np.ndarray
     differences the right-hand side for its Jacobian. Prescribed-voltage ports (algebraic rows)
     are not supported. Returns ``(t, x, v)`` with full-length coordinate vectors (integrals 0).
     """
-    from ..system import PORT_PRESCRIBED, mass_columns
+    from ..kernels import mass_columns
+    from ..piezo.circuits import PORT_PRESCRIBED
 
-    ns, npo, nrl, n = sizes(sa)
+    lay = sa.layout
+
+    ns, npo, nrl, n = lay.n_strain, lay.n_port, lay.n_rl, lay.n
     if method not in _METHODS:
         raise ValueError(f"method must be one of {_METHODS}, got {method!r}")
-    if any(sa.port_kind[p] == PORT_PRESCRIBED for p in range(npo)):
+    if any(sa.circuit.port_kind[p] == PORT_PRESCRIBED for p in range(npo)):
         raise ValueError("integrate_reference_coupled: prescribed-voltage (or shorted) ports are algebraic "
                          "constraints; use a resistive load or simulate()")
     x0 = np.asarray(x0, float)

@@ -18,7 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.linalg as sla
 
-from ..system import SystemArrays, sizes
+from ..model.parameters import SystemArrays
 from .common import single_thread_blas
 from .frequency import linearize
 
@@ -39,7 +39,8 @@ class Eigen:
 
 
 def state_matrices(sa: SystemArrays, x_eq, v_eq=None, t: float = 0.0):
-    ns, npo, nrl, n = sizes(sa)
+    lay = sa.layout
+    ns, npo, nrl, n = lay.n_strain, lay.n_port, lay.n_rl, lay.n
     M, C, K = linearize(sa, x_eq, v_eq, t)
     m = ns + n
     E = np.zeros((m, m))

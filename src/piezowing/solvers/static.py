@@ -13,7 +13,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..system import PORT_PRESCRIBED, SystemArrays, residual, sizes
+from ..kernels import residual
+from ..model.parameters import SystemArrays
+from ..piezo.circuits import PORT_PRESCRIBED
 from .common import SolverError, block_scales, single_thread_blas
 
 
@@ -56,24 +58,25 @@ def _static_residual(y, lf, t, sa, open_mask, prescribed_mask, ns, npo, n):
         if prescribed_mask[p]:
             r[ns + p] = r_full[ns + p]
         elif open_mask[p]:
-            r[ns + p] = sa.port_B[p] @ (y[:ns] - sa.eps0) + sa.port_Cp[p] * vp
+            r[ns + p] = sa.circuit.port_B[p] @ (y[:ns] - sa.beam.eps0) + sa.circuit.port_Cp[p] * vp
         else:
-            r[ns + p] = sa.port_Cp[p] * vp
+            r[ns + p] = sa.circuit.port_Cp[p] * vp
     return r
 
 
 def solve_static(sa: SystemArrays, settings: StaticSettings = StaticSettings(), t: float = 0.0,
                  y0: np.ndarray | None = None) -> StaticResult:
     """Solve the static equilibrium at time ``t`` (time signals evaluated at ``t``)."""
-    ns, npo, nrl, n = sizes(sa)
+    lay = sa.layout
+    ns, npo, nrl, n = lay.n_strain, lay.n_port, lay.n_rl, lay.n
     open_mask = np.array(
-        [sa.port_kind[p] != PORT_PRESCRIBED and not np.any(sa.port_G[p] != 0) and sa.port_rl[p] < 0
+        [sa.circuit.port_kind[p] != PORT_PRESCRIBED and not np.any(sa.circuit.port_G[p] != 0) and sa.circuit.port_rl[p] < 0
          for p in range(npo)], dtype=bool)
-    prescribed_mask = np.array([sa.port_kind[p] == PORT_PRESCRIBED for p in range(npo)], dtype=bool)
+    prescribed_mask = np.array([sa.circuit.port_kind[p] == PORT_PRESCRIBED for p in range(npo)], dtype=bool)
     m = ns + npo
     y = np.zeros(m) if y0 is None else np.asarray(y0, float).copy()
     if y0 is None:
-        y[:ns] = sa.eps0
+        y[:ns] = sa.beam.eps0
     xs = np.concatenate([block_scales(sa)[:ns], np.ones(npo)])
     args = (t, sa, open_mask, prescribed_mask, ns, npo, n)
     # reference scale of the residual: the load vector at full load on the initial state

@@ -9,8 +9,10 @@ import xarray as xr
 
 from ..build import build_model
 from ..case import Case
+from ..model.parameters import with_flight_condition
 from ..solvers.stability import FlutterResult, eigen, flutter_sweep
-from ..solvers.static import solve_static
+from ..solvers.common import SolverError
+from ..solvers.static import StaticSettings, solve_static
 
 
 def flutter_search(case: Case, speeds_m_s, tol_m_s: float = 1e-2) -> FlutterResult:
@@ -23,11 +25,23 @@ def flutter_search(case: Case, speeds_m_s, tol_m_s: float = 1e-2) -> FlutterResu
         raise ValueError("flutter_search: the case has no aerodynamics section")
     model = build_model(case)
     sa = model.arrays
+    solved: dict = {}  # speed -> converged equilibrium (x, v), for continuation
+
     def solve_eq(s):
-        st = solve_static(s)
+        try:
+            st = solve_static(s)
+        except SolverError:
+            # near divergence the load-stepped solve from the undeformed state can fail; continue
+            # from the equilibrium of the nearest speed solved so far, at full load
+            if not solved:
+                raise
+            near = min(solved, key=lambda u: abs(u - s.aero.U))
+            x, v = solved[near]
+            st = solve_static(s, StaticSettings(load_steps=1), y0=np.r_[x[s.layout.strain], v[s.layout.port]])
+        solved[s.aero.U] = (st.x, st.v)
         return st.x, st.v
 
-    return flutter_sweep(lambda U: sa._replace(aero_U=float(U)), solve_eq, speeds_m_s, tol_m_s=tol_m_s)
+    return flutter_sweep(lambda U: with_flight_condition(sa, speed_m_s=float(U)), solve_eq, speeds_m_s, tol_m_s=tol_m_s)
 
 
 def flutter_dataset(res: FlutterResult) -> xr.Dataset:

@@ -10,6 +10,7 @@ import numpy as np
 
 from ..build import build_model
 from ..case import load_case
+from ..model.parameters import without_distributed_loads
 from ..solvers.frequency import frequency_response, load_influence
 from ..solvers.static import solve_static
 from .aeroelastic import flutter_search
@@ -80,8 +81,7 @@ def shunt_sweep(e31_values=(-10.4, -104.0, -156.0, -208.0, -260.0, -312.0, -416.
         data["loads"]["distributed"] = [{"elements": "all", "force_N_m": [0.0, 0.0, load_N_m], "frame": "inertial"}]
         c = load_case(data)
         m = build_model(c)
-        st = solve_static(m.arrays._replace(dl_elem=m.arrays.dl_elem[:0], dl_vec=m.arrays.dl_vec[:0],
-                                            dl_follower=m.arrays.dl_follower[:0], dl_sig=m.arrays.dl_sig[:0]))
+        st = solve_static(without_distributed_loads(m.arrays))
         b = load_influence(m.arrays, st.x)
         fr = frequency_response(m.arrays, st.x, [frequency_hz], input_vector=b)
         return float(abs(fr.tip_displacement[0, 2])), np.abs(fr.voltage[0])

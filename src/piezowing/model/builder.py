@@ -1,7 +1,8 @@
-"""A discretized model: the builder that turns physical inputs into :class:`SystemArrays`.
+"""A discretized model: the builder that turns physical inputs into the per-domain parameter
+structures (:mod:`piezowing.model.parameters`) and the state layout.
 
 The builder is the one place where physical descriptions (segments, loads, harvesters,
-circuits) become flat arrays; the kernels in :mod:`piezowing.system` never see Python objects.
+circuits, aerodynamic strips) become arrays; the compiled kernels never see Python objects.
 """
 
 from __future__ import annotations
@@ -10,8 +11,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .signals import Constant, Signal, pack_signals
-from .system import PORT_NETWORK, PORT_PRESCRIBED, SystemArrays
+from ..aero.inflow import inflow_matrices
+from ..loads.signals import Constant, Signal, pack_signals
+from ..piezo.circuits import PORT_NETWORK, PORT_PRESCRIBED
+from .layout import StateLayout
+from .parameters import AeroParams, BeamParams, CircuitParams, LoadParams, SignalTable, SystemArrays, no_aerodynamics
 
 
 @dataclass
@@ -36,6 +40,11 @@ class Model:
     n_elements: int
     signals: list = field(default_factory=list)
     meta: dict = field(default_factory=dict)
+
+    @property
+    def layout(self) -> StateLayout:
+        """Where every unknown lives (the same object the kernels read as ``arrays.layout``)."""
+        return self.arrays.layout
 
     @property
     def n_strain(self) -> int:
@@ -169,15 +178,18 @@ class ModelBuilder:
     # aerodynamics -------------------------------------------------------------------------
     def set_aerodynamics(self, density_kg_m3: float, speed_m_s: float, semichord_m, midchord_ahead_m,
                          n_inflow: int = 6, root_aoa_rad: float = 0.0, zero_lift_line_rad=0.0,
-                         lift_slope_per_rad=2 * np.pi, gust=None, gust_delay_s=None) -> None:
-        """Peters finite-state strips on every element (per-element arrays or scalars)."""
+                         lift_slope_per_rad=2 * np.pi, gust=None, strip_ahead_m=None) -> None:
+        """Peters finite-state strips on every element (per-element arrays or scalars).
+
+        ``strip_ahead_m``: each strip's distance behind the most forward one along the flight
+        direction (m); a frozen gust reaches it ``strip_ahead_m / speed`` later (default 0)."""
         if not density_kg_m3 > 0:
             raise ValueError("air density must be positive")
         if not speed_m_s >= 0:
             raise ValueError("freestream speed must be non-negative")
         self.aero = dict(rho=float(density_kg_m3), U=float(speed_m_s), b=semichord_m, d=midchord_ahead_m,
                          N=int(n_inflow), alpha=float(root_aoa_rad), theta=zero_lift_line_rad,
-                         cla=lift_slope_per_rad, gust=gust, delay=gust_delay_s)
+                         cla=lift_slope_per_rad, gust=gust, ahead=strip_ahead_m)
 
     # ----------------------------------------------------------------------------------------
     def build(self) -> Model:
@@ -203,7 +215,7 @@ class ModelBuilder:
         i64 = lambda xs: np.asarray(xs, dtype=np.int64).reshape(-1)  # noqa: E731
         pl = self.point
         dl = self.dist
-        sa = SystemArrays(
+        beam = BeamParams(
             lengths=np.asarray(self.lengths, float),
             joints=np.asarray(self.joints, float),
             h_root=self.h_root.copy(),
@@ -212,6 +224,8 @@ class ModelBuilder:
             eps0=np.concatenate(self.eps0),
             mass_sec=np.asarray(self.Ms, float),
             mass_damping=np.asarray(self.alpha, float),
+        )
+        loads = LoadParams(
             gravity=self.gravity.copy(),
             base_dir=self.base_dir.copy(),
             base_sig=int(self.base_sig),
@@ -223,7 +237,8 @@ class ModelBuilder:
             dl_vec=np.asarray([d[1] for d in dl], float).reshape(-1, 6),
             dl_follower=i64([d[2] for d in dl]),
             dl_sig=i64([d[3] for d in dl]),
-            sig_kind=kind, sig_par=par, sig_t=tt, sig_v=tv,
+        )
+        circuit = CircuitParams(
             port_B=np.asarray([p.B for p in self.ports], float).reshape(nport, ns),
             port_Cp=np.asarray([p.Cp_F for p in self.ports], float),
             port_G=G,
@@ -233,19 +248,15 @@ class ModelBuilder:
             rl_R=np.asarray([r[1] for r in self.rl], float),
             rl_L=np.asarray([r[2] for r in self.rl], float),
             rl_port=i64([r[0] for r in self.rl]),
-            **self._aero_arrays(ne),
         )
+        aero = self._aero_params(ne)
+        layout = StateLayout.build(ne, nport, len(self.rl), aero.strip_b.shape[0], aero.infl_b.shape[0])
+        sa = SystemArrays(layout, beam, loads, SignalTable(kind, par, tt, tv), circuit, aero)
         L = np.asarray(self.lengths)
         starts = np.concatenate([[0.0], np.cumsum(L)[:-1]])
         node_s = (starts[:, None] + L[:, None] * np.array([0.0, 0.5, 1.0])[None, :]).reshape(-1)
         return Model(sa, node_s, np.repeat(np.arange(ne), 3), list(self.ports), list(self.rl), ne,
                      list(self.signals), dict(self.meta))
-
-
-def _aero_defaults():
-    return dict(aero_rho=0.0, aero_U=0.0, aero_alpha=0.0, infl_A=np.zeros((0, 0)), infl_b=np.zeros(0),
-                infl_c=np.zeros(0), strip_b=np.zeros(0), strip_d=np.zeros(0), strip_theta=np.zeros(0),
-                strip_k=np.zeros(0), strip_delay=np.zeros(0), gust_sig=-1, gust_on=0)
 
 
 def _per_element(val, ne, name):
@@ -255,22 +266,22 @@ def _per_element(val, ne, name):
     return arr
 
 
-def _aero_arrays_impl(self, ne):
-    from .aero.inflow import inflow_matrices
-
+def _aero_params(self, ne) -> AeroParams:
     if self.aero is None:
-        return _aero_defaults()
+        return no_aerodynamics()
     a = self.aero
     m = inflow_matrices(a["N"])
     b = _per_element(a["b"], ne, "semichord")
     if np.any(b <= 0):
         raise ValueError("semichord must be positive")
-    delay = np.zeros(ne) if a["delay"] is None else _per_element(a["delay"], ne, "gust delay")
-    return dict(aero_rho=a["rho"], aero_U=a["U"], aero_alpha=a["alpha"], infl_A=np.array(m.A), infl_b=np.array(m.b),
-                infl_c=np.array(m.c), strip_b=b, strip_d=_per_element(a["d"], ne, "midchord offset"),
-                strip_theta=_per_element(a["theta"], ne, "zero-lift line angle"),
-                strip_k=_per_element(a["cla"], ne, "lift slope") / (2 * np.pi), strip_delay=delay,
-                gust_sig=int(a.get("gust_index", -1)), gust_on=int(a["gust"] is not None))
+    ahead = np.zeros(ne) if a["ahead"] is None else _per_element(a["ahead"], ne, "strip distance behind the first")
+    if np.any(ahead < 0):
+        raise ValueError("strip distances behind the most forward strip must be >= 0")
+    return AeroParams(rho=a["rho"], U=a["U"], alpha=a["alpha"], infl_A=np.array(m.A), infl_b=np.array(m.b),
+                      infl_c=np.array(m.c), strip_b=b, strip_d=_per_element(a["d"], ne, "midchord offset"),
+                      strip_theta=_per_element(a["theta"], ne, "zero-lift line angle"),
+                      strip_k=_per_element(a["cla"], ne, "lift slope") / (2 * np.pi), strip_ahead=ahead,
+                      gust_sig=int(a.get("gust_index", -1)), gust_on=int(a["gust"] is not None))
 
 
-ModelBuilder._aero_arrays = _aero_arrays_impl
+ModelBuilder._aero_params = _aero_params

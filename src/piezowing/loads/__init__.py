@@ -1,0 +1,1 @@
+"""External loads and the time signals that scale them."""

@@ -1,0 +1,98 @@
+"""Piezoelectric ports and the circuits across them: residual rows, energies and powers.
+
+A port is a harvester (or a group wired in parallel) with coupling vector ``B_p`` and
+capacitance ``C_p``; its coordinate is the flux linkage, whose rate is the port voltage
+``v_p`` (:mod:`piezowing.model.layout`). The rows, with ``lf`` the load factor:
+
+* strains:  ``- sum_p B_p v_p``  (the converse piezoelectric effect, :func:`coupling_add`)
+* port (network):  ``B_p . epsdot + C_p vdot_p + sum_q G_pq v_q + i_rl(p)``  (charge balance)
+* port (prescribed voltage):  ``(C_p / tau) (v_p - lf u_p(t))``, ``tau`` = :data:`TAU_PRESCRIBED_S`
+* R-L branch ``k`` on port ``p``:  ``L_k di_k/dt + R_k i_k - v_p``
+
+The resistive network ``G`` holds loads across single ports and across ports wired in series.
+"""
+
+from __future__ import annotations
+
+from .._jit import njit
+from ..loads.signals import signal
+
+#: a port whose charge balance couples it to its resistive network and R-L branch
+PORT_NETWORK = 0
+#: a port whose voltage follows a signal (actuation, or 0 V for a short)
+PORT_PRESCRIBED = 1
+
+#: time constant of the prescribed-voltage rows (s): scales them like the charge balance
+TAU_PRESCRIBED_S = 1.0e-3
+
+
+@njit(cache=True, no_cpython_wrapper=True, no_cfunc_wrapper=True)
+def coupling_add(circuit, layout, v, r):
+    """Add the ports' converse coupling ``- sum_p B_p v_p`` to the strain rows of ``r``."""
+    ns = layout.n_strain
+    p0 = layout.port_start
+    for p in range(layout.n_port):
+        vp = v[p0 + p]
+        Bp = circuit.port_B[p]
+        for i in range(ns):
+            r[i] -= Bp[i] * vp
+
+
+@njit(cache=True, no_cpython_wrapper=True, no_cfunc_wrapper=True)
+def circuit_rows_into(t, lf, v, a, circuit, signals, layout, r):
+    """The port and R-L rows of the residual into ``r`` (the whole state's residual vector)."""
+    ns = layout.n_strain
+    npo = layout.n_port
+    p0 = layout.port_start
+    r0 = layout.rl_start
+    for p in range(npo):
+        vp = v[p0 + p]
+        if circuit.port_kind[p] == PORT_PRESCRIBED:
+            u = lf * signal(circuit.port_sig[p], t, signals)
+            r[p0 + p] = circuit.port_Cp[p] / TAU_PRESCRIBED_S * (vp - u)
+        else:
+            Bp = circuit.port_B[p]
+            acc = circuit.port_Cp[p] * a[p0 + p]
+            for i in range(ns):
+                acc += Bp[i] * v[i]
+            for q in range(npo):
+                acc += circuit.port_G[p, q] * v[p0 + q]
+            k = circuit.port_rl[p]
+            if k >= 0:
+                acc += v[r0 + k]
+            r[p0 + p] = acc
+    for k in range(layout.n_rl):
+        p = circuit.rl_port[k]
+        r[r0 + k] = circuit.rl_L[k] * a[r0 + k] + circuit.rl_R[k] * v[r0 + k] - v[p0 + p]
+
+
+@njit(cache=True, no_cpython_wrapper=True, no_cfunc_wrapper=True)
+def electrical_energy_powers(v, a, circuit, layout):
+    """(stored energy, power into the loads, power delivered by prescribed sources).
+
+    Stored: ``1/2 C_p v_p^2`` and ``1/2 L_k i_k^2``; loads: ``v^T G v`` and ``R_k i_k^2``; a
+    prescribed port delivers ``v_p i_p`` with ``i_p = C_p vdot_p + B_p . epsdot``.
+    """
+    ns = layout.n_strain
+    p0 = layout.port_start
+    r0 = layout.rl_start
+    npo = layout.n_port
+    E_el = 0.0
+    p_load = 0.0
+    p_src = 0.0
+    for p in range(npo):
+        vp = v[p0 + p]
+        E_el += 0.5 * circuit.port_Cp[p] * vp * vp
+        if circuit.port_kind[p] == PORT_PRESCRIBED:
+            i_p = circuit.port_Cp[p] * a[p0 + p]
+            for i in range(ns):
+                i_p += circuit.port_B[p, i] * v[i]
+            p_src += vp * i_p
+        else:
+            for q in range(npo):
+                p_load += vp * circuit.port_G[p, q] * v[p0 + q]
+    for k in range(layout.n_rl):
+        ik = v[r0 + k]
+        E_el += 0.5 * circuit.rl_L[k] * ik * ik
+        p_load += circuit.rl_R[k] * ik * ik
+    return E_el, p_load, p_src
