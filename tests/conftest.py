@@ -1,6 +1,31 @@
-"""Test configuration: makes ``tests/reference_solutions`` importable as ``reference_solutions``."""
+"""Test configuration: makes ``tests/reference_solutions`` importable as ``reference_solutions``,
+and gives the test run a Numba cache keyed by the package's kernel sources.
 
+Numba invalidates a cached kernel only when its own file changes, not when a kernel it calls
+(and inlines) does; a developer who edits one module and reruns the tests would otherwise get
+stale compiled callers. The package itself sets no environment variable; the test harness does,
+for its own process and the processes it starts, unless NUMBA_CACHE_DIR is already set.
+"""
+
+import hashlib
+import os
 import sys
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).parent))
+
+
+def _kernel_source_hash() -> str:
+    root = Path(__file__).resolve().parents[1] / "src" / "piezowing"
+    h = hashlib.sha1()
+    for p in sorted(root.rglob("*.py")):
+        src = p.read_bytes()
+        if b"njit" in src:
+            h.update(p.relative_to(root).as_posix().encode())
+            h.update(src)
+    return h.hexdigest()[:16]
+
+
+if "NUMBA_CACHE_DIR" not in os.environ and "numba" not in sys.modules:
+    base = Path(os.environ.get("XDG_CACHE_HOME", Path.home() / ".cache"))
+    os.environ["NUMBA_CACHE_DIR"] = str(base / "piezowing" / "numba-tests" / _kernel_source_hash())

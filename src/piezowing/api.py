@@ -10,7 +10,7 @@ from .case import Case, load_case  # noqa: F401  (re-exported)
 from .results import dynamic_dataset, modal_dataset, static_dataset
 from .solvers.common import SolverError
 from .solvers.dynamic import simulate
-from .solvers.genalpha import GeneralizedAlpha, NewtonSettings, StepControl
+from .solvers.genalpha import GeneralizedAlpha, StepControl
 from .solvers.modal import solve_modal
 from .solvers.static import StaticSettings, solve_static
 
@@ -68,11 +68,7 @@ def run(case: Case, progress=None) -> xr.Dataset:
         v0 = st.v.copy()
     if an.initial_strain_rate is not None:
         v0[lay.strain] = _strain_vector(an.initial_strain_rate, lay, "analysis.initial_strain_rate")
-    nw = an.newton
-    res = simulate(sa, x0, v0, an.t_end_s, GeneralizedAlpha(an.dt_s, an.rho_inf),
-                   NewtonSettings(rtol=nw.rtol, atol_strain_rate=nw.atol_strain_rate, atol_voltage_V=nw.atol_voltage_V,
-                                  atol_current_A=nw.atol_current_A, atol_inflow_m_s=nw.atol_inflow_m_s,
-                                  max_iter=nw.max_iter, kappa=nw.kappa),
+    res = simulate(sa, x0, v0, an.t_end_s, GeneralizedAlpha(an.dt_s, an.rho_inf), an.newton,
                    output_every=an.output_every, progress=progress,
                    step_control=None if an.step_control is None else StepControl(
                        rtol=an.step_control.rtol, atol_strain=an.step_control.atol_strain,

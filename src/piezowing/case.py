@@ -14,6 +14,8 @@ from typing import Annotated, Literal, Union
 import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
+from .solvers.settings import NewtonSettings
+
 Vec3 = tuple[float, float, float]
 
 
@@ -341,16 +343,6 @@ Gust = Annotated[Union[ContinuousGust, OneMinusCosineGust, TableGust], Field(dis
 # --------------------------------------------------------------------------------------------
 # analyses
 # --------------------------------------------------------------------------------------------
-class NewtonOptions(_Strict):
-    rtol: float = Field(1e-5, gt=0, lt=1, description="relative tolerance on rate increments (of the largest rate of each block)")
-    atol_strain_rate: float = Field(1e-8, gt=0, description="absolute tolerance on strain rates (1/s, 1/(m s))")
-    atol_voltage_V: float = Field(1e-7, gt=0)
-    atol_current_A: float = Field(1e-10, gt=0)
-    atol_inflow_m_s: float = Field(1e-7, gt=0)
-    max_iter: int = Field(20, ge=1, le=100, description="Newton iterations per step before the tangent is rebuilt (then the step is retried)")
-    kappa: float = Field(0.33, ge=0, le=10, description="rate test: from the third iteration on, accept when the estimated remaining error (last contraction theta: theta/(1-theta) x the increment) is within kappa tolerances; 0 = increment test only")
-
-
 class StaticAnalysis(_Strict):
     kind: Literal["static"] = "static"
     load_steps: int = Field(1, ge=1, le=10000, description="initial number of load increments (halved on failure)")
@@ -389,7 +381,7 @@ class DynamicAnalysis(_Strict):
     start_from_static: bool = Field(False, description="start from the static equilibrium under the loads at t = 0")
     initial_strain: list[float] | None = Field(None, description="initial strains, 4 per element (overrides start_from_static)")
     initial_strain_rate: list[float] | None = Field(None, description="initial strain rates, 4 per element")
-    newton: NewtonOptions = Field(default_factory=NewtonOptions)
+    newton: NewtonSettings = Field(default_factory=NewtonSettings, description="Newton iteration of the implicit steps (the solver's own settings type)")
     step_control: StepControlOptions | None = Field(
         None, description="error-controlled step; every accepted step is stored (output_every ignored)")
 

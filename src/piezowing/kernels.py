@@ -64,8 +64,8 @@ def _march_function_types(key):
     argument types ``key``."""
     arg = dict(zip(genalpha.MARCH_PARAMETERS, key))
     sa_type = arg["sa"]
-    m2 = arg["S"]  # the tangent: float64, 2-D, C order, as all the matrices the loop passes on
-    v1 = arg["x"]
+    m2 = arg["tangent"].types[0]  # the tangent: float64, 2-D, C order, as all the matrices the loop passes on
+    v1 = arg["state"].types[0]
     mass = types.FunctionType(types.none(v1, sa_type, m2))
     schur = types.FunctionType(types.boolean(m2, types.int64, m2, m2, m2, m2, types.boolean))
     return types.FunctionType(evaluate_into_signature(sa_type)), mass, schur
@@ -166,15 +166,15 @@ def exports() -> dict:
     v1, m2 = types.float64[::1], types.float64[:, ::1]
     a3, a4 = types.float64[:, :, ::1], types.float64[:, :, :, ::1]
     iv = types.int64[::1]
-    # the step loop's arguments by name (floats, counts, vectors, matrices; see genalpha._march)
-    kinds = {"f": f8, "i": i8, "v": v1, "m": m2, "iv": iv, "b": b1, "sa": sa_type}
-    march_kinds = dict.fromkeys("t h am af beta gamma rtol contraction kappa theta blend".split(), "f")
-    march_kinds.update(dict.fromkeys("n_steps out_every max_iter refresh_after mass_after i_out predictor".split(), "i"))
-    march_kinds.update(dict.fromkeys("x v a at atol xscale W p_prev out_t a_hist".split(), "v"))
-    march_kinds.update(dict.fromkeys("S Di BDi DiC Zref Mref out_x out_v out_a out_e".split(), "m"))
-    march_kinds.update(flags="iv", block_start="iv", energy="b", sa="sa")
+    # the step loop's arguments (genalpha._march), typed from instances of their structures
     params = genalpha.MARCH_PARAMETERS
-    march_sig = types.Tuple((i8, i8, f8, i8, i8, i8))(*(kinds[march_kinds[p]] for p in params))
+    vec, mat, ivec = np.zeros(1), np.zeros((1, 1)), np.zeros(1, dtype=np.int64)
+    example = dict(
+        settings=genalpha.MarchSettings(0.1, 1, 0.1, 0.1, 0.1, 0.1, 0.1, 1, 0.1, 0.1, 1, 1, 1, 0.1, 0.1, True),
+        state=genalpha.MarchState(*(vec,) * 7), t=0.0, n_steps=1, tangent=genalpha.StoredTangent(*(mat,) * 6, ivec),
+        tol=genalpha.Tolerances(vec, vec, ivec), out=genalpha.Output(vec, mat, mat, mat, mat), i_out=1)
+    march_sig = types.Tuple((i8, i8, f8, i8, i8, i8))(*(sa_type if p == "sa" else numba.typeof(example[p])
+                                                        for p in params))
     adaptive_sig = types.Tuple((i8, i8, f8, i8, f8, i8, i8))(
         v1, v1, v1, v1, f8, f8, f8, f8, f8, f8, f8, f8, i8, f8, f8, v1, v1,  # x .. xscale
         v1, v1, sa_type, v1, m2, m2, m2, m2, i8, iv, f8, v1,  # W .. e_atol

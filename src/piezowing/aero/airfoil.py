@@ -1,6 +1,6 @@
 r"""Thin-airfoil strip loads of the finite-state theory (seed Eq. 15).
 
-Sign convention (same as ``docs/FORMULATION.md`` section 5):
+Sign convention (same as docs/theory.md):
 
 * Local aerodynamic frame a0: ``a0_x`` along the span, ``a0_y`` along the zero-lift
   line toward the leading edge, ``a0_z = a0_x x a0_y`` the "up" normal.
@@ -171,7 +171,7 @@ def inflow_forcing(
     alphadot: ArrayLike,
     alphaddot: ArrayLike,
 ) -> NDArray[np.float64]:
-    r"""Right-hand side scalar of the inflow equations (FORMULATION sec. 5).
+    r"""Right-hand side scalar of the inflow equations (docs/theory.md).
 
     .. math:: f = -\ddot z + \dot y\,\dot\alpha + \left(\tfrac12 b_c - d\right)\ddot\alpha,
 

@@ -5,7 +5,7 @@ Source
 D. A. Peters, S. Karunamoorthy and W.-M. Cao, "Finite state induced flow models,
 Part I: two-dimensional thin airfoil", *Journal of Aircraft* 32(2), 313-322, 1995;
 as used in the seed paper (Eq. 16, after Peters & Johnson) and written out in
-``docs/FORMULATION.md`` section 5.
+docs/theory.md.
 
 Equations
 ---------

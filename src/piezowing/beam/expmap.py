@@ -2,7 +2,7 @@
 
 Along the reference line of an element with constant strain
 ``eps = (eps_x, kappa_x, kappa_y, kappa_z)`` the stacked kinematic matrix
-``H = [p; w_x; w_y; w_z]`` (4 x 3) obeys ``H' = a(eps) H`` (FORMULATION.md sec. 2), so
+``H = [p; w_x; w_y; w_z]`` (4 x 3) obeys ``H' = a(eps) H`` (docs/theory.md), so
 ``H(s) = E(s) H(0)`` with ``E(s) = expm(a s)``. Because ``a^4 = -mu a^2`` with
 ``mu = kappa_x^2 + kappa_y^2 + kappa_z^2``,
 
@@ -125,7 +125,7 @@ def phi_functions(x):
 
 @njit(cache=True)
 def amat(eps):
-    """The 4x4 kinematic matrix a(eps) of FORMULATION.md sec. 2."""
+    """The 4x4 kinematic matrix a(eps) of docs/theory.md."""
     a = np.zeros((4, 4))
     a[0, 1] = 1.0 + eps[0]
     a[1, 2] = eps[3]

@@ -1,4 +1,4 @@
-"""Cross-section data of the strain-based beam (FORMULATION.md sec. 4)."""
+"""Cross-section data of the strain-based beam (docs/theory.md)."""
 
 from __future__ import annotations
 

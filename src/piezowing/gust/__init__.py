@@ -1,6 +1,6 @@
 """Atmospheric gusts: turbulence spectra, realisations, discrete gusts and the gust field.
 
-See FORMULATION.md sec. 6 and the seed's Eqs. 17-21.  Conventions (one-sided PSD in omega,
+See docs/theory.md and the seed's Eqs. 17-21.  Conventions (one-sided PSD in omega,
 white noise with unit one-sided PSD, the two MIL standards) are set out in
 :mod:`piezowing.gust.spectra`; the frozen-turbulence coordinate convention in
 :mod:`piezowing.gust.field`.

@@ -1,4 +1,4 @@
-"""Random realisations of continuous turbulence (seed Eq. 20, FORMULATION.md sec. 6).
+"""Random realisations of continuous turbulence (seed Eq. 20, docs/theory.md).
 
 Two generators, both reproducible from an integer seed through
 ``numpy.random.default_rng(seed)``:

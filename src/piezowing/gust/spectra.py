@@ -13,7 +13,7 @@ Conventions (used throughout :mod:`piezowing.gust`)
   autocorrelation ``E[n(t) n(t + tau)] = pi * delta(tau)`` (:data:`WHITE_NOISE_INTENSITY`).
   With this input the output of ``H(s)`` has ``Phi_w(omega) = |H(i omega)|^2``, which is
   seed Eq. 20.
-* Two standards write the same spectra differently (FORMULATION.md sec. 6):
+* Two standards write the same spectra differently (docs/theory.md):
   ``"MIL-F-8785C"`` uses the scale length ``L``; ``"MIL-HDBK-1797"`` writes the identical
   shapes with ``2 L`` in place of ``L`` and therefore has its own (half as large) scale
   lengths.  Each model stores the standard it was specified in, and ``scale_length_m`` is
@@ -183,7 +183,7 @@ class _VerticalTurbulence:
 
 @dataclass(frozen=True)
 class Dryden(_VerticalTurbulence):
-    """Dryden vertical-turbulence spectrum (FORMULATION.md sec. 6; seed Eqs. 17, 21).
+    """Dryden vertical-turbulence spectrum (docs/theory.md; seed Eqs. 17, 21).
 
     With ``L_e`` the :attr:`effective_scale_length_m` (``L`` for MIL-F-8785C, ``2 L`` for
     MIL-HDBK-1797) and ``T = L_e / U``::

@@ -1,4 +1,4 @@
-"""Piezoelectric coupling and capacitance of bonded layers (seed Eqs. 8-9, FORMULATION sec. 4).
+"""Piezoelectric coupling and capacitance of bonded layers (seed Eqs. 8-9, docs/theory.md).
 
 For a layer of width b_p, thickness t_p, mid-plane offset z_p from the reference axis, covering
 a length s_p of an element, the electric field across the thickness is v / t_p and the

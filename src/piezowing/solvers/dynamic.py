@@ -16,7 +16,8 @@ from ..model.parameters import SystemArrays
 from ..piezo.circuits import PORT_PRESCRIBED
 from ..system import step_mass_rows
 from .common import SolverError, block_scales, rate_atol, single_thread_blas
-from .genalpha import PREDICTORS, GeneralizedAlpha, NewtonSettings, StepControl
+from .genalpha import GeneralizedAlpha, MarchSettings, MarchState, Output, StepControl, StoredTangent, Tolerances
+from .settings import NewtonSettings
 
 STATUS_TEXT = {0: "complete", 1: "Newton iteration failed to converge", 2: "state became non-finite",
                3: "interrupted by user"}
@@ -127,6 +128,14 @@ def simulate(sa: SystemArrays, x0: np.ndarray, v0: np.ndarray, t_end_s: float,
         # the extrapolated predictor's previous accelerations; the error-feedback predictor's last
         # predictor error (none before the first step)
         a_hist = np.zeros(n) if newton.predictor == "error_feedback" else a.copy()
+        settings = MarchSettings(float(h), int(output_every), am, af, beta, gamma, float(newton.rtol), int(newton.max_iter),
+                                 float(newton.contraction), float(newton.kappa), int(newton.refresh_after),
+                                 int(newton.mass_update_after), int(newton.predictor_code),
+                                 float(newton.predictor_feedback), float(newton.refresh_blend), bool(energy))
+        state = MarchState(x, v, a, at, a_hist, W, p_prev)
+        tangent = StoredTangent(S, Di, BDi, DiC, Zref, Mref, flags)
+        tol = Tolerances(atol, xs, blocks)
+        out = Output(out_t, out_x, out_v, out_a, out_e)
         i_out = 1
         t = t0_s
         done = 0
@@ -147,12 +156,7 @@ def simulate(sa: SystemArrays, x0: np.ndarray, v0: np.ndarray, t_end_s: float,
                         raise SolverError("the tangent at the initial state is singular (check supports and circuits)")
                     first = False
                 # keep the output cadence aligned with global step numbers
-                status, k, t, i_out, nr, ni = march(
-                    x, v, a, at, t, h, m, output_every, am, af, beta, gamma, newton.rtol, newton.max_iter,
-                    newton.contraction, newton.kappa, newton.refresh_after, newton.mass_update_after, atol, xs, S, Di, BDi, DiC,
-                    Zref, Mref, flags, W, p_prev, sa, out_t, out_x, out_v, out_a, out_e, i_out, blocks,
-                    PREDICTORS[newton.predictor], newton.predictor_feedback, a_hist, bool(energy),
-                    float(newton.refresh_blend))
+                status, k, t, i_out, nr, ni = march(settings, state, t, m, tangent, tol, out, i_out, sa)
                 done += k
                 n_ref += nr
                 n_it += ni

@@ -23,12 +23,14 @@ from __future__ import annotations
 import inspect
 import math
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
 from .._jit import njit
 
 from ..system import evaluate_energies, evaluate_into, evaluate_residual, evaluation_workspace
+from .settings import PREDICTORS, NewtonSettings  # noqa: F401  (re-exported)
 from .linalg import inverse_into, lu_factor_scratch_into, row_envelopes, schur_solve_columns_into, transpose_into
 
 
@@ -62,99 +64,6 @@ class GeneralizedAlpha:
         g = 0.5 + af - am
         b = 0.25 * (g + 0.5) ** 2
         return am, af, b, g
-
-
-#: predictor of the step's accelerations: the last value, the value keeping V constant, or the
-#: linear extrapolation of the last two steps (default: smooth motions converge in fewer iterations)
-PREDICTORS = {"constant_acceleration": 0, "constant_velocity": 1, "extrapolated": 2, "error_feedback": 3}
-
-
-@dataclass(frozen=True)
-class NewtonSettings:
-    """Newton iteration controls for implicit steps.
-
-    ``rtol`` and the per-block absolute tolerances act on the rate increments (strain rate,
-    voltage, current, inflow) of each iteration, through their weighted RMS norm; the relative
-    part is taken against the largest rate of the component's block. The tangent is refreshed
-    when an iteration contracts the error by less than ``contraction`` or when a step needs more
-    than ``refresh_after`` iterations (fixed steps: blended with the stored one by
-    ``refresh_blend``, see :func:`_march`). Fixed steps move the tangent's mass columns (structural
-    and apparent mass) to
-    the predicted configuration (an analytic O(ne^2) update, no residual evaluations) before a
-    step whose predecessor needed more than ``mass_update_after`` iterations (``max_iter`` or
-    more: never). ``broyden`` (error-controlled steps only) updates the stored inverse between
-    refreshes instead. An iteration converges when its increment is within the tolerance or,
-    from the third iteration on, when the error it leaves, estimated from the last contraction
-    ratio, is within ``kappa`` tolerances (:func:`_newton_verdict`; ``kappa = 0``: the increment
-    test alone).
-    """
-
-    # 1e-5: on the seed-wing limit cycle (dt = 1 ms) the 100 s amplitude and RMS voltages move by
-    # < 0.01 % against 1e-6 (the time step's own error is ~2 %) for ~25 % fewer iterations
-    rtol: float = 1e-5
-    atol_strain_rate: float = 1e-8
-    atol_voltage_V: float = 1e-7
-    atol_current_A: float = 1e-10
-    atol_inflow_m_s: float = 1e-7
-    # lazy refresh: a tangent refresh costs ~30 residuals, an iteration one. On the violent
-    # limit cycle of the seed wing (1.5 s window, us per step): refresh_after 5 / 6 / 7 / 8 / 9 /
-    # 12 -> 198 / 194 / 175-186 / 187 / 199 / 202 (7: 5.5 iterations and 0.004 refreshes per step)
-    max_iter: int = 20
-    contraction: float = 0.95
-    # rate test: from the third iteration on, also accept an iterate whose remaining error,
-    # estimated from the last contraction theta as theta / (1 - theta) times its increment, is
-    # within kappa tolerances (0: the increment test alone). 0.33 is IDA's constant, not tuned
-    # here. The seed wing's 100 s limit cycle (72.5 m/s, dt = 1 ms, rtol 1e-5), kappa 0 / 0.33 /
-    # 1: 3.90 / 3.19 / 3.00 iterations per step; LCO amplitude and total RMS voltage over
-    # 90-100 s against rtol 1e-7 (0.0994024 m, 109.92377 V): +0.0007 % / +0.0005 % (kappa 0),
-    # -0.005 % / -0.009 % (0.33), -0.008 % / -0.010 % (1); the time step's own error is ~2 %
-    # (docs/performance.md, "Ninth round")
-    kappa: float = 0.33
-    refresh_after: int = 7
-    # 2: the mass update every step on the limit cycle (4 / 5 / 6: 206 / 244 / 286 us per step
-    # against 175-186), and rarely on gentle motions (2 iterations per step), where it would cost
-    # ~25 us per step for nothing. Re-checked with the apparent mass moved too (20 s of the cycle
-    # from the static start): 2 / 3 / 4 -> 3.81 / 4.55 / 5.10 iterations per step, 0 / 755 / 622
-    # refreshes
-    mass_update_after: int = 2
-    # predictor of a step's acceleration (fixed steps): "error_feedback" is the previous
-    # acceleration plus ``predictor_feedback`` times the previous step's predictor error
-    # (a_pred = a_n + theta (a_n - a_pred,n)); on the 1.5 s limit-cycle window theta 0 / 0.25 /
-    # 0.5 / 0.75 / 1.0: 5.55 / 5.37 / 5.29 / 5.21 / 5.42 iterations per step (plain linear
-    # extrapolation a_n + 0.75 (a_n - a_(n-1)): 5.27 but 0.043 instead of 0.001 refreshes per step);
-    # the seed wing's tip-sine and gust runs: 2.00 -> 1.86 and 2.13 -> 2.03 iterations per step
-    predictor: str = "error_feedback"
-    predictor_feedback: float = 0.75
-    # weight of the new tangent in a routine refresh of fixed steps (1: replace; see march). On
-    # the seed wing's 100 s limit cycle (72.5 m/s) 1.0 refreshes twice per cycle for good (4163
-    # refreshes, 5.13 iterations per step); 0.5 settles after the first (2 refreshes, 5.46
-    # iterations). First 20 s, blend 0.2 / 0.3 / 0.4 / 0.5 / 0.7 / 1.0: 104 / 30 / 2 / 2 / 756 /
-    # 773 refreshes and retries, 5.28 / 5.06 / 5.27 / 5.30 / 5.23 / 5.00 iterations per step.
-    # (Those figures are from before the apparent mass was moved with the configuration; since,
-    # the 72.5 m/s cycle needs no refresh at all, and blending matters on the more violent 80 m/s
-    # cycle: 20 s, 1.0 / 0.5 -> 2123 / 130 refreshes, 6.3 / 4.7 s; at 90 m/s 234 / 211
-    # refreshes for 3.06 / 3.60 iterations per step)
-    refresh_blend: float = 0.5
-    broyden: bool = True
-
-    def __post_init__(self):
-        for name in ("rtol", "atol_strain_rate", "atol_voltage_V", "atol_current_A", "atol_inflow_m_s", "contraction"):
-            val = getattr(self, name)
-            if not (val > 0 and math.isfinite(val)):
-                raise ValueError(f"NewtonSettings.{name} must be positive, got {val!r}")
-        if self.predictor not in PREDICTORS:
-            raise ValueError(f"NewtonSettings.predictor must be one of {sorted(PREDICTORS)}")
-        if self.max_iter < 1:
-            raise ValueError("NewtonSettings.max_iter must be >= 1")
-        if not (0.0 < self.refresh_blend <= 1.0):
-            raise ValueError(f"NewtonSettings.refresh_blend must be in (0, 1], got {self.refresh_blend!r}")
-        if not (0.0 <= self.predictor_feedback < 1.0):
-            raise ValueError(f"NewtonSettings.predictor_feedback must be in [0, 1), got {self.predictor_feedback!r}")
-        if not (self.kappa >= 0.0 and math.isfinite(self.kappa)):
-            raise ValueError(f"NewtonSettings.kappa must be >= 0 and finite, got {self.kappa!r}")
-        for name in ("refresh_after", "mass_update_after"):
-            if getattr(self, name) < 0:
-                raise ValueError(f"NewtonSettings.{name} must be >= 0, got {getattr(self, name)!r}")
 
 
 @njit(cache=True, inline="always")  # glue: inlined so its callees are optimized once, in march
@@ -459,10 +368,80 @@ def _step_matrix(Zref, Mnow, Mref, DiCT, beta_s, delta_s, moved, Z, DiCsT, dG):
                         DiCsT[j, r] += f * dG[e, j]
 
 
-def _march(ev, mass_fn, schur_fn, x, v, a, at, t, h, n_steps, out_every, am, af, beta, gamma, rtol, max_iter, contraction,
-          kappa, refresh_after, mass_after, atol, xscale, S, Di, BDi, DiC, Zref, Mref, flags, W, p_prev, sa, out_t, out_x,
-          out_v, out_a, out_e, i_out, block_start, predictor, theta, a_hist, energy, blend):
-    """Advance ``n_steps`` steps in place. Returns (status, steps_done, t, i_out, n_refresh, n_iter).
+class MarchSettings(NamedTuple):
+    """The fixed-step loop's settings, fixed over a run (:func:`_march`)."""
+
+    h: float  # time step, s
+    out_every: int  # store every out_every-th step
+    am: float  # generalized-alpha coefficients alpha_m, alpha_f, beta, gamma
+    af: float
+    beta: float
+    gamma: float
+    rtol: float  # Newton: relative tolerance on rate increments
+    max_iter: int  # Newton: iterations per attempt
+    contraction: float  # Newton: refresh when an iteration contracts by less
+    kappa: float  # Newton: rate-test constant
+    refresh_after: int  # refresh the stored tangent after a step needing more iterations
+    mass_after: int  # move the mass columns after a step needing more iterations
+    predictor: int  # NewtonSettings.predictor_code
+    theta: float  # error-feedback weight of the predictor
+    blend: float  # weight of the new tangent in a routine refresh
+    energy: bool  # evaluate the energy terms every step
+
+
+class MarchState(NamedTuple):
+    """The integrator's state, advanced in place: coordinates, rates, accelerations and
+    pseudo-accelerations, the predictor's history, and the energy accumulators."""
+
+    x: np.ndarray
+    v: np.ndarray
+    a: np.ndarray
+    at: np.ndarray
+    a_hist: np.ndarray  # the predictor's memory (last acceleration or last predictor error)
+    W: np.ndarray  # (4,) W_ext, W_damp, W_load, W_source accumulated by the trapezoidal rule
+    p_prev: np.ndarray  # (4,) the powers at the start of the step
+
+
+class StoredTangent(NamedTuple):
+    """The stored step tangent and its Schur blocks, kept across chunks of a run."""
+
+    S: np.ndarray  # (n, n) difference columns of the step tangent
+    Di: np.ndarray  # D^-1 of the first-order block
+    BDi: np.ndarray  # B D^-1
+    DiC: np.ndarray  # D^-1 C
+    Zref: np.ndarray  # the Schur complement A - B D^-1 C
+    Mref: np.ndarray  # the analytic mass columns at the stored tangent (step_mass_rows x ns)
+    flags: np.ndarray  # int64 (1,): 0 while S is new (its blocks not yet built)
+
+
+class Tolerances(NamedTuple):
+    """Newton's per-unknown tolerances and scales."""
+
+    atol: np.ndarray  # absolute tolerance of each rate
+    xscale: np.ndarray  # characteristic size of each coordinate (difference steps)
+    block_start: np.ndarray  # int64 block boundaries (StateLayout.block_starts)
+
+
+class Output(NamedTuple):
+    """The stored history (rows filled from ``i_out`` on)."""
+
+    t: np.ndarray
+    x: np.ndarray
+    v: np.ndarray
+    a: np.ndarray
+    e: np.ndarray  # (rows, 7) kinetic, strain, electric, W_ext, W_damp, W_load, W_source
+
+
+def _march(ev, mass_fn, schur_fn, settings, state, t, n_steps, tangent, tol, out, i_out, sa):
+    """Advance ``n_steps`` steps from time ``t`` in place. Returns (status, steps_done, t, i_out,
+    n_refresh, n_iter).
+
+    ``settings`` (:class:`MarchSettings`), ``state`` (:class:`MarchState`, advanced in place),
+    ``tangent`` (:class:`StoredTangent`, kept from chunk to chunk), ``tol``
+    (:class:`Tolerances`), ``out`` (:class:`Output`, filled from row ``i_out``); ``ev``,
+    ``mass_fn`` and ``schur_fn`` are :func:`~piezowing.system.evaluate_into`,
+    :func:`~piezowing.system.step_mass_into` and :func:`~piezowing.solvers.linalg.schur_parts`
+    (passed in so that the compiled layer can bind them directly or through pointers).
 
     status: 0 ok, 1 Newton failed, 2 non-finite state. Without ``energy`` the energy terms are not
     evaluated (zeros stored; a run that only needs the motion saves ~a third of a residual per step).
@@ -497,6 +476,12 @@ def _march(ev, mass_fn, schur_fn, x, v, a, at, t, h, n_steps, out_every, am, af,
     per cycle, indefinitely, on the seed wing); blended, the stored tangent settles between them.
     ``blend = 1`` replaces it. Retries always take the new tangent.
     """
+    (h, out_every, am, af, beta, gamma, rtol, max_iter, contraction, kappa, refresh_after, mass_after, predictor, theta,
+     blend, energy) = settings
+    x, v, a, at, a_hist, W, p_prev = state
+    S, Di, BDi, DiC, Zref, Mref, flags = tangent
+    atol, xscale, block_start = tol
+    out_t, out_x, out_v, out_a, out_e = out
     n = x.shape[0]
     ns = sa.layout.n_strain
     vref = np.zeros(n)

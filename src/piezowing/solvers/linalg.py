@@ -276,7 +276,7 @@ def schur_solve_columns_into(r, ns, LU, piv, Di, BDiT, DiCT, env_Di, g):
     entry still sums its terms in column order. Dense: the zeros outside the row envelopes cost
     multiply-adds that change nothing (2 x 2800 against 1645 + 1540 on the seed wing), and
     the whole solve is still faster than the envelope rows' short dot products it replaces
-    (docs/performance.md, twelfth round).
+    (docs/performance.md).
     """
     n = r.shape[0]
     m = n - ns

@@ -6,7 +6,7 @@ It shares only the residual with it: the state is ``y = [X, V]`` and
     ydot = [V, A(X, V, t)],     A = -M_FF(X)^{-1} r(X, V, 0, t),
 
 where ``r`` is :func:`piezowing.system.residual` (linear in the accelerations with coefficient
-matrix ``M_FF``, FORMULATION.md sec. 4) and ``M_FF = J^T M J`` is the analytic mass matrix of
+matrix ``M_FF``, docs/theory.md) and ``M_FF = J^T M J`` is the analytic mass matrix of
 :func:`piezowing.beam.kinematics.mass_matrix`. The stiff error-controlled integrators of SciPy
 (BDF, Radau) then give a solution whose accuracy is set by ``rtol``/``atol`` alone, free of any
 fixed-step error.
