@@ -7,7 +7,7 @@ stale compiled callers. The package itself sets no environment variable; the tes
 for its own process and the processes it starts, unless NUMBA_CACHE_DIR is already set.
 """
 
-import hashlib
+import importlib.util
 import os
 import sys
 from pathlib import Path
@@ -16,14 +16,14 @@ sys.path.insert(0, str(Path(__file__).parent))
 
 
 def _kernel_source_hash() -> str:
-    root = Path(__file__).resolve().parents[1] / "src" / "piezowing"
-    h = hashlib.sha1()
-    for p in sorted(root.rglob("*.py")):
-        src = p.read_bytes()
-        if b"njit" in src:
-            h.update(p.relative_to(root).as_posix().encode())
-            h.update(src)
-    return h.hexdigest()[:16]
+    """:func:`piezowing.aot.source_hash`, from the module file alone: importing the package would
+    import Numba before its cache directory is set (aot.py imports nothing of the package at its
+    top level)."""
+    path = Path(__file__).resolve().parents[1] / "src" / "piezowing" / "aot.py"
+    spec = importlib.util.spec_from_file_location("_piezowing_aot_for_tests", path)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod.source_hash()[:16]
 
 
 if "NUMBA_CACHE_DIR" not in os.environ and "numba" not in sys.modules:

@@ -138,8 +138,8 @@ ids = (id(cc.CPUCallConv.return_status_propagate), id(lw.BaseLower.lower_normal_
 import piezowing, piezowing.kernels, piezowing.cli
 after = dict(os.environ)
 ids2 = (id(cc.CPUCallConv.return_status_propagate), id(lw.BaseLower.lower_normal_function))
-print(json.dumps({"env": {k: after.get(k) for k in set(before) ^ set(after) | {k for k in before if before[k] != after.get(k)}},
-                  "patched": ids != ids2}))
+changed = {k: after.get(k) for k in set(before) | set(after) if before.get(k) != after.get(k)}
+print(json.dumps({"env": changed, "patched": ids != ids2}))
 """
     env = {k: v for k, v in os.environ.items() if not k.startswith("NUMBA_")}
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, check=True)

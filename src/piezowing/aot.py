@@ -26,6 +26,7 @@ pointers, so results agree with the JIT path to rounding (``tests/test_aot.py``)
 from __future__ import annotations
 
 import contextlib
+import functools
 import hashlib
 import importlib.machinery
 import importlib.util
@@ -58,19 +59,19 @@ def directory() -> Path:
     return base / "piezowing" / "aot"
 
 
+@functools.cache
 def source_hash() -> str:
-    """Hash of the sources of the package's modules that define compiled kernels."""
-    if "source_hash" not in _STATE:
-        root = Path(__file__).parent
-        h = hashlib.sha1()
-        for p in sorted(root.rglob("*.py")):
-            src = p.read_bytes()
-            if b"njit" not in src:  # only modules that define compiled kernels matter
-                continue
-            h.update(p.relative_to(root).as_posix().encode())
-            h.update(src)
-        _STATE["source_hash"] = h.hexdigest()
-    return _STATE["source_hash"]
+    """Hash of the sources of the package's modules that define compiled kernels (read once per
+    process: the code this process runs is the code it imported)."""
+    root = Path(__file__).parent
+    h = hashlib.sha1()
+    for p in sorted(root.rglob("*.py")):
+        src = p.read_bytes()
+        if b"njit" not in src:  # only modules that define compiled kernels matter
+            continue
+        h.update(p.relative_to(root).as_posix().encode())
+        h.update(src)
+    return h.hexdigest()
 
 
 def key() -> str:

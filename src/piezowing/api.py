@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import numpy as np
 import xarray as xr
 
 from .build import build_model
@@ -20,17 +19,6 @@ def _static_settings(case: Case) -> StaticSettings:
     if an.kind == "static":
         return StaticSettings(rtol=an.rtol, max_iter=an.max_iter, load_steps=an.load_steps)
     return StaticSettings()
-
-
-def _strain_vector(values, lay, field: str) -> np.ndarray:
-    """The case's strain vector ``values`` (4 per element), or a CaseError naming ``field``."""
-    from .case import CaseError
-
-    arr = np.asarray(values, float).reshape(-1)
-    if arr.shape != (lay.n_strain,):
-        raise CaseError(f"{field}: needs {lay.n_strain} entries (4 per element, {lay.n_elements} elements), "
-                        f"got {arr.size}")
-    return arr
 
 
 def run(case: Case, progress=None) -> xr.Dataset:
@@ -61,13 +49,13 @@ def run(case: Case, progress=None) -> xr.Dataset:
     v0 = lay.zeros()
     x0[lay.strain] = sa.beam.eps0
     if an.initial_strain is not None:
-        x0[lay.strain] = _strain_vector(an.initial_strain, lay, "analysis.initial_strain")
+        x0[lay.strain] = an.initial_strain  # length checked by the case schema
     elif an.start_from_static:
         st = solve_static(sa, StaticSettings())
         x0 = st.x.copy()
         v0 = st.v.copy()
     if an.initial_strain_rate is not None:
-        v0[lay.strain] = _strain_vector(an.initial_strain_rate, lay, "analysis.initial_strain_rate")
+        v0[lay.strain] = an.initial_strain_rate
     res = simulate(sa, x0, v0, an.t_end_s, GeneralizedAlpha(an.dt_s, an.rho_inf), an.newton,
                    output_every=an.output_every, progress=progress,
                    step_control=None if an.step_control is None else StepControl(

@@ -161,7 +161,8 @@ def typing_arrays() -> SystemArrays:
 
 def exports() -> dict:
     """``{name: (python_function, signature)}`` of every entry compiled ahead of time."""
-    sa_type = numba.typeof(typing_arrays())
+    typing = typing_arrays()
+    sa_type = numba.typeof(typing)
     f8, i8, b1 = types.float64, types.int64, types.boolean
     v1, m2 = types.float64[::1], types.float64[:, ::1]
     a3, a4 = types.float64[:, :, ::1], types.float64[:, :, :, ::1]
@@ -193,7 +194,7 @@ def exports() -> dict:
         "tangent_central": (system.tangent_central.py_func, m2(v1, v1, v1, f8, f8, i8, v1, sa_type)),
         "nodal_states": (system.nodal_states.py_func, types.UniTuple(a3, 2)(v1, v1, sa_type)),
         "evaluation_workspace": (system.evaluation_workspace.py_func, WORKSPACE_TYPE(i8, i8)),
-        "signal": (_signals.signal.py_func, f8(i8, f8, sa_type.types[3])),
+        "signal": (_signals.signal.py_func, f8(i8, f8, numba.typeof(typing.signals))),
         "forward_into": (kinematics.forward_into.py_func, types.none(i8, v1, v1, v1, v1, a3, m2, a3, a3, a3, a4, a4)),
         "jacobian": (kinematics.jacobian.py_func, a4(v1, v1, a3, m2)),
         "mass_matrix": (kinematics.mass_matrix.py_func, m2(a4, v1, a3)),

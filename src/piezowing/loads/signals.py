@@ -103,11 +103,10 @@ def signal(k, t, sig):
     (index -1 means the constant 1)."""
     if k < 0:
         return 1.0
-    kind = sig.kind
     par = sig.par
     tab_t = sig.t
     tab_v = sig.v
-    kd = kind[k]
+    kd = sig.kind[k]
     if kd == SIG_CONST:
         return par[k, 0]
     if kd == SIG_SINE:
@@ -144,15 +143,11 @@ def _segment(tab_t, i0, i1, t):
 @njit(cache=True, no_cpython_wrapper=True, no_cfunc_wrapper=True)
 def signal_rate(k, t, sig):
     """Time derivative of signal ``k`` at ``t`` (the slope of the table segment for tables)."""
-    if k < 0:
+    if k < 0 or sig.kind[k] == SIG_CONST:
         return 0.0
-    kind = sig.kind
     par = sig.par
     tab_t = sig.t
-    tab_v = sig.v
-    kd = kind[k]
-    if kd == SIG_CONST:
-        return 0.0
+    kd = sig.kind[k]
     if kd == SIG_SINE:
         w = 2.0 * math.pi * par[k, 1]
         return par[k, 0] * w * math.cos(w * t + par[k, 2])
@@ -161,4 +156,4 @@ def signal_rate(k, t, sig):
     if t <= tab_t[i0] or t >= tab_t[i1 - 1]:
         return 0.0
     j = _segment(tab_t, i0, i1, t)
-    return (tab_v[j] - tab_v[j - 1]) / (tab_t[j] - tab_t[j - 1])
+    return (sig.v[j] - sig.v[j - 1]) / (tab_t[j] - tab_t[j - 1])

@@ -249,7 +249,7 @@ class ModelBuilder:
             rl_L=np.asarray([r[2] for r in self.rl], float),
             rl_port=i64([r[0] for r in self.rl]),
         )
-        aero = self._aero_params(ne)
+        aero = _aero_params(self.aero, ne)
         layout = StateLayout.build(ne, nport, len(self.rl), aero.strip_b.shape[0], aero.infl_b.shape[0])
         sa = SystemArrays(layout, beam, loads, SignalTable(kind, par, tt, tv), circuit, aero)
         L = np.asarray(self.lengths)
@@ -266,10 +266,10 @@ def _per_element(val, ne, name):
     return arr
 
 
-def _aero_params(self, ne) -> AeroParams:
-    if self.aero is None:
+def _aero_params(a: dict | None, ne: int) -> AeroParams:
+    """The strips' parameters from the builder's aerodynamic settings (None: no aerodynamics)."""
+    if a is None:
         return no_aerodynamics()
-    a = self.aero
     m = inflow_matrices(a["N"])
     b = _per_element(a["b"], ne, "semichord")
     if np.any(b <= 0):
@@ -282,6 +282,3 @@ def _aero_params(self, ne) -> AeroParams:
                       strip_theta=_per_element(a["theta"], ne, "zero-lift line angle"),
                       strip_k=_per_element(a["cla"], ne, "lift slope") / (2 * np.pi), strip_ahead=ahead,
                       gust_sig=int(a.get("gust_index", -1)), gust_on=int(a["gust"] is not None))
-
-
-ModelBuilder._aero_params = _aero_params

@@ -54,8 +54,8 @@ class StateLayout(NamedTuple):
                 raise ValueError(f"StateLayout.{name} must be a non-negative integer, got {val!r}")
         if n_elements < 1:
             raise ValueError("StateLayout.n_elements must be >= 1")
-        if n_strip == 0 or n_inflow_per_strip == 0:  # inflow states need both
-            n_strip = n_strip if n_inflow_per_strip else 0
+        if n_inflow_per_strip == 0:  # strips without inflow states add no unknowns
+            n_strip = 0
         ns = 4 * int(n_elements)
         n_in = int(n_strip) * int(n_inflow_per_strip)
         p0 = ns

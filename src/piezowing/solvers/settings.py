@@ -30,7 +30,8 @@ class NewtonSettings(BaseModel):
     tolerance or, from the third iteration on, when the error it leaves, estimated from the last
     contraction ratio, is within ``kappa`` tolerances (``kappa = 0``: the increment test alone).
 
-    The defaults and the measurements behind them are in docs/performance.md ("Newton iteration").
+    The defaults and the measurements behind them are in docs/changelog.md (performance
+    entries) and docs/performance.md.
     """
 
     model_config = ConfigDict(extra="forbid", frozen=True, validate_default=True)
