@@ -13,8 +13,8 @@ sys.path.insert(0, str(ROOT / "tests"))  # the independent reference solutions l
 
 from reference_solutions.elastica import tip_dead_load  # noqa: E402
 
-from piezowing.aero.theodorsen import theodorsen  # noqa: E402
-from piezowing.aero.typical_section import lift_transfer  # noqa: E402
+from reference_solutions.theodorsen import theodorsen  # noqa: E402
+from reference_solutions.typical_section import lift_transfer  # noqa: E402
 from piezowing.beam.section import sectional_mass_matrix  # noqa: E402
 from piezowing.gust import Dryden, band_variance, generate_turbulence  # noqa: E402
 from piezowing.model import ModelBuilder  # noqa: E402

@@ -112,8 +112,7 @@ def test_argument_checks_reject_what_the_compiled_code_would_misread(built, lco_
     check = aot._checker(sigs["evaluate"])
     n = (sa.layout.n_strain, sa.layout.n_port, sa.layout.n_rl, sa.layout.n)[3]
     x = np.zeros(n)
-    args = [x, x, x, 0.0, 1.0, sa, np.empty((0, 0)), 0, 0.0, 0.0, 0.0, np.empty(0), False, np.empty(0),
-            kernels.workspace(sa)]
+    args = [x, x, x, 0.0, 1.0, sa, kernels.RESIDUAL, np.empty(0), np.empty((0, 0)), np.empty(0), kernels.workspace(sa)]
     assert check(tuple(args))
     bad = {
         0: x.astype(np.float32),            # another dtype
@@ -121,12 +120,13 @@ def test_argument_checks_reject_what_the_compiled_code_would_misread(built, lco_
         2: x.reshape(1, n),                 # another rank
         3: np.float32(0.0) * 1j,            # not a real scalar
         5: sa._replace(beam=sa.beam._replace(lengths=sa.beam.lengths.astype(np.float32))),  # another model type
-        7: True,                            # a bool where an integer goes
-        12: 1,                              # an integer where a bool goes
+        6: kernels.RESIDUAL._replace(n_columns=True),  # a bool where an integer goes
+        8: np.empty((0, 0), dtype=np.float32),         # another dtype of matrix
     }
     ro = x.copy()
     ro.flags.writeable = False
-    bad[11] = ro                            # read-only
+    bad[7] = ro                             # read-only
+    assert not check(tuple(args[:6] + [kernels.RESIDUAL._replace(energies=1)] + args[7:]))  # an integer where a bool goes
     for i, value in bad.items():
         wrong = list(args)
         wrong[i] = value

@@ -90,7 +90,7 @@ def test_mass_columns_exact_for_the_linear_dependence(lco_state):
 def test_evaluate_modes_agree(lco_state):
     """evaluate's residual, tangent and energy modes are one kernel: each mode gives what it
     gives alone (the residual it returns while filling the tangent or the powers is the same)."""
-    from piezowing.kernels import evaluate, powers
+    from piezowing.kernels import ENERGIES, evaluate, powers, request
 
     sa, x, v, a, cx, cv, ns = lco_state
     n = x.size
@@ -98,21 +98,22 @@ def test_evaluate_modes_agree(lco_state):
     r = residual(x, v, a, 0.0, 1.0, sa)
     S = np.zeros((n, n))
     pw7 = np.zeros(7)
-    r_t = evaluate(x, v, a, 0.0, 1.0, sa, S, n, cx, cv, 1.0, xs, False, pw7, workspace(sa))
+    both = request(n, cx, cv, 1.0, energies=True)  # tangent columns and energies in one call
+    r_t = evaluate(x, v, a, 0.0, 1.0, sa, both, xs, S, pw7, workspace(sa))
     np.testing.assert_array_equal(r_t, r)  # same arithmetic: bit-identical
     np.testing.assert_array_equal(S, tangent_fd(x, v, a, 0.0, 1.0, cx, cv, 1.0, xs, sa))
     np.testing.assert_array_equal(pw7, np.array(powers(x, v, a, 0.0, sa)))
     only = np.zeros(7)
-    r_p = evaluate(x, v, a, 0.0, 1.0, sa, np.zeros((0, 0)), -1, 0.0, 0.0, 0.0, np.zeros(0), False, only, workspace(sa))
+    r_p = evaluate(x, v, a, 0.0, 1.0, sa, ENERGIES, np.zeros(0), np.zeros((0, 0)), only, workspace(sa))
     np.testing.assert_array_equal(only, pw7)
     # a reused workspace (as the step loops keep one) holds another state's kinematics: every
     # call recomputes it from the root, so the results are bit-identical to fresh arrays
     ne = sa.beam.lengths.size
     ws = evaluation_workspace(ne, n)
     S2 = np.zeros((n, n))
-    evaluate(1.1 * x, 0.9 * v, a, 0.0, 1.0, sa, S2, n, cx, cv, 1.0, xs, False, np.zeros(7), ws)
+    evaluate(1.1 * x, 0.9 * v, a, 0.0, 1.0, sa, both, xs, S2, np.zeros(7), ws)
     pw_ws = np.zeros(7)
-    r_ws = evaluate(x, v, a, 0.0, 1.0, sa, S2, n, cx, cv, 1.0, xs, False, pw_ws, ws)
+    r_ws = evaluate(x, v, a, 0.0, 1.0, sa, both, xs, S2, pw_ws, ws)
     np.testing.assert_array_equal(r_ws, r)
     np.testing.assert_array_equal(S2, S)
     np.testing.assert_array_equal(pw_ws, pw7)

@@ -38,13 +38,27 @@ WORKSPACE_TYPE = types.Tuple((types.float64[:, :, ::1],) * 3 + (types.float64[:,
                                 types.float64[:, ::1], types.float64[::1]))
 
 
+def request(n_columns: int = 0, cx: float = 0.0, cv: float = 0.0, ca: float = 0.0, skip_extension: bool = False,
+            energies: bool = False, kinetic: bool = True, forces: bool = True) -> system.EvalRequest:
+    """An :class:`~piezowing.system.EvalRequest` with its fields' types fixed (the default: the
+    residual alone)."""
+    return system.EvalRequest(int(n_columns), float(cx), float(cv), float(ca), bool(skip_extension), bool(energies),
+                              bool(kinetic), bool(forces))
+
+
+#: the requests of the Python-side residual and energies (one object each: typed once)
+RESIDUAL = request()
+ENERGIES = request(energies=True, forces=False)
+#: Numba type of :class:`~piezowing.system.EvalRequest`
+REQUEST_TYPE = numba.typeof(RESIDUAL)
+
+
 def evaluate_into_signature(sa_type):
     """The Numba signature of :func:`~piezowing.system.evaluate_into` for a model whose
     :class:`~piezowing.model.parameters.SystemArrays` have the Numba type ``sa_type``."""
     f8 = types.float64
     v1 = types.float64[::1]
-    return types.none(v1, v1, v1, f8, f8, sa_type, types.float64[:, ::1], types.int64, f8, f8, f8, v1, types.boolean,
-                      v1, WORKSPACE_TYPE)
+    return types.none(v1, v1, v1, f8, f8, sa_type, REQUEST_TYPE, v1, types.float64[:, ::1], v1, WORKSPACE_TYPE)
 
 
 def evaluate_signature(sa_type):
@@ -111,8 +125,7 @@ def workspace(sa: SystemArrays, n=None):
 def residual(x, v, a, t, lf, sa: SystemArrays) -> np.ndarray:
     """Full residual r(X, V, A, t) with external loads (and prescribed voltages) scaled by ``lf``."""
     e = np.empty(0)
-    return evaluate(x, v, a, float(t), float(lf), sa, np.empty((0, 0)), 0, 0.0, 0.0, 0.0, e, False, e,
-                    workspace(sa, x.shape[0]))
+    return evaluate(x, v, a, float(t), float(lf), sa, RESIDUAL, e, np.empty((0, 0)), e, workspace(sa, x.shape[0]))
 
 
 def powers(x, v, a, t, sa: SystemArrays) -> tuple:
@@ -121,15 +134,15 @@ def powers(x, v, a, t, sa: SystemArrays) -> tuple:
     pw = np.zeros(7)
     x = np.ascontiguousarray(x, dtype=float)
     evaluate(x, np.ascontiguousarray(v, dtype=float), np.ascontiguousarray(a, dtype=float), float(t), 1.0, sa,
-             np.empty((0, 0)), -1, 0.0, 0.0, 0.0, np.empty(0), False, pw, workspace(sa, x.shape[0]))
+             ENERGIES, np.empty(0), np.empty((0, 0)), pw, workspace(sa, x.shape[0]))
     return tuple(float(p) for p in pw)
 
 
 def tangent_fd_into(S, j1, x, v, a, t, lf, cx, cv, ca, xscale, sa: SystemArrays, skip_ext) -> None:
     """Columns ``0:j1`` of the tangent ``cx dr/dX + cv dr/dV + ca dr/dA`` into ``S`` (in place),
     by one-sided differences of the residual (see :func:`~piezowing.system.evaluate_into`)."""
-    evaluate(x, v, a, float(t), float(lf), sa, S, int(j1), float(cx), float(cv), float(ca), xscale,
-             bool(skip_ext), np.empty(0), workspace(sa, np.shape(x)[0]))
+    evaluate(x, v, a, float(t), float(lf), sa, request(j1, cx, cv, ca, skip_ext), xscale, S, np.empty(0),
+             workspace(sa, np.shape(x)[0]))
 
 
 def tangent_fd(x, v, a, t, lf, cx, cv, ca, xscale, sa: SystemArrays) -> np.ndarray:
@@ -163,10 +176,9 @@ def exports() -> dict:
     """``{name: (python_function, signature)}`` of every entry compiled ahead of time."""
     typing = typing_arrays()
     sa_type = numba.typeof(typing)
-    f8, i8, b1 = types.float64, types.int64, types.boolean
+    f8, i8 = types.float64, types.int64
     v1, m2 = types.float64[::1], types.float64[:, ::1]
     a3, a4 = types.float64[:, :, ::1], types.float64[:, :, :, ::1]
-    iv = types.int64[::1]
     # the step loop's arguments (genalpha._march), typed from instances of their structures
     params = genalpha.MARCH_PARAMETERS
     vec, mat, ivec = np.zeros(1), np.zeros((1, 1)), np.zeros(1, dtype=np.int64)
@@ -176,10 +188,10 @@ def exports() -> dict:
         tol=genalpha.Tolerances(vec, vec, ivec), out=genalpha.Output(vec, mat, mat, mat, mat), i_out=1)
     march_sig = types.Tuple((i8, i8, f8, i8, i8, i8))(*(sa_type if p == "sa" else numba.typeof(example[p])
                                                         for p in params))
+    adaptive = genalpha.AdaptiveSettings(0.1, 0.1, 0.1, 0.1, 0.1, 1, 0.1, 0.1, True, 0.1, vec, 0.1, 0.1, 0.1, 0.1, 0.1)
     adaptive_sig = types.Tuple((i8, i8, f8, i8, f8, i8, i8))(
-        v1, v1, v1, v1, f8, f8, f8, f8, f8, f8, f8, f8, i8, f8, f8, v1, v1,  # x .. xscale
-        v1, v1, sa_type, v1, m2, m2, m2, m2, i8, iv, f8, v1,  # W .. e_atol
-        f8, f8, f8, f8, f8, i8, b1)  # dt_min .. broyden
+        numba.typeof(adaptive), numba.typeof(example["state"]), f8, f8, f8, numba.typeof(example["tol"]),
+        numba.typeof(example["out"]), i8, i8, sa_type)
     # the step loop with its three callees bound directly (pycc exports fixed parameter lists)
     direct = numba.njit(genalpha._march)
     src = (f"def march({', '.join(params)}):\n"

@@ -19,6 +19,8 @@ the compiled layer (:mod:`piezowing.kernels`).
 
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import numpy as np
 
 from ._jit import njit
@@ -31,8 +33,50 @@ from .loads.external import external_forces_into
 from .model.parameters import SystemArrays
 from .piezo.circuits import circuit_rows_into, coupling_add, electrical_energy_powers
 
-__all__ = ["SystemArrays", "evaluate", "evaluate_into", "evaluation_workspace", "nodal_states", "step_mass_into",
-           "step_mass_rows", "tangent_central"]
+__all__ = ["EvalRequest", "SystemArrays", "evaluate", "evaluate_into", "evaluation_workspace", "nodal_states",
+           "step_mass_into", "step_mass_rows", "tangent_central"]
+
+
+class EvalRequest(NamedTuple):
+    """What one call of :func:`evaluate_into` computes besides the residual.
+
+    Build it with the same Python types (int, float, bool) field by field: Numba types the
+    structure by its fields, and one type means one compiled evaluation. Compiled callers build
+    theirs with :func:`residual_request`, :func:`energies_request` and :func:`tangent_request`.
+    """
+
+    n_columns: int  # tangent columns 0:n_columns into S (0: none)
+    cx: float  # the tangent is cx dr/dX + cv dr/dV + ca dr/dA
+    cv: float
+    ca: float
+    skip_extension: bool  # skip the extension columns (EA dominates them; the loops refresh the rest)
+    energies: bool  # the energies and powers at (X, V, A) into pw
+    kinetic: bool  # with energies: the kinetic energy too (else pw[0] is left as it is)
+    forces: bool  # the generalized forces (False: only the inflow rows of the residual are filled)
+
+
+@njit(cache=True, inline="always")
+def residual_request(n):
+    """The residual alone (for compiled callers: ``n`` is any run-time integer, which keeps the
+    fields from being typed as compile-time literals, each of which would compile another
+    specialization of the evaluation)."""
+    z = n - n
+    f = n < 0
+    return EvalRequest(z, 0.0, 0.0, 0.0, f, f, f, not f)
+
+
+@njit(cache=True, inline="always")
+def energies_request(n, kinetic):
+    """The energies and powers without the generalized forces (see :func:`residual_request`)."""
+    f = n < 0
+    return EvalRequest(n - n, 0.0, 0.0, 0.0, f, not f, kinetic, f)
+
+
+@njit(cache=True, inline="always")
+def tangent_request(n_columns, cx, cv, ca, skip_extension):
+    """Tangent columns ``0:n_columns`` with the residual (see :func:`residual_request`)."""
+    f = n_columns < 0
+    return EvalRequest(n_columns, cx, cv, ca, skip_extension, f, f, not f)
 
 
 def step_mass_rows(sa: SystemArrays) -> int:
@@ -64,11 +108,11 @@ def step_mass_into(eps, sa, M):
 
 
 @njit(cache=True, no_cpython_wrapper=True, no_cfunc_wrapper=True)
-def _residual_body(x, v, a, t, lf, sa, pw, powers_only, e0, ws, r):
-    """Residual r(X, V, A, t) into ``r``; with ``pw`` of length 7 (or 8) also the powers (see
-    :func:`_powers_into`).
+def _residual_body(x, v, a, t, lf, sa, energies, kinetic, forces, pw, e0, ws, r):
+    """Residual r(X, V, A, t) into ``r``; with ``energies`` also the energies and powers into
+    ``pw`` (with the kinetic energy if ``kinetic``; see :func:`_powers_into`).
 
-    ``powers_only`` skips the generalized forces (only the inflow rows are filled). The
+    Without ``forces`` the generalized forces are skipped (only the inflow rows are filled). The
     kinematics go into the workspace's ``H, Hd, Hdd, Es, Ap``, recomputed from element ``e0`` on
     (the ones upstream are kept from the previous call: see
     :func:`~piezowing.beam.kinematics.forward_into`); its other arrays are scratch
@@ -90,9 +134,9 @@ def _residual_body(x, v, a, t, lf, sa, pw, powers_only, e0, ws, r):
     if lay.n_inflow > 0:
         i_in = lay.inflow_start
         strip_loads_into(t, H, Hd, Hdd, v[i_in:], a[i_in:], sa.aero, sa.signals, beam.lengths, Fe, r[i_in:])
-    if pw.shape[0] >= 7:
-        _powers_into(x, v, a, Hd, Fe, sa, pw, N3[2])
-    if powers_only:
+    if energies:
+        _powers_into(x, v, a, Hd, Fe, sa, kinetic, pw, N3[2])
+    if not forces:
         return
     # inertial forces of hddot + alpha hdot (mass-proportional damping; after the aerodynamics,
     # whose apparent mass sees the motion itself), into a copy: Hdd is kept for the next call
@@ -116,20 +160,20 @@ def _residual_body(x, v, a, t, lf, sa, pw, powers_only, e0, ws, r):
 
 
 @njit(cache=True, no_cpython_wrapper=True, no_cfunc_wrapper=True)
-def _powers_into(x, v, a, Hd, Fe, sa, pw, Fm):
+def _powers_into(x, v, a, Hd, Fe, sa, kinetic, pw, Fm):
     """Energies and powers for the energy balance into ``pw``.
 
     ``pw`` = (kinetic, strain, electric_stored, p_ext, p_damp, p_load, p_source); ``Fe`` are the
-    nodal external (and aerodynamic) generalized forces, ``Hd`` the nodal rates. A ``pw`` of
-    length 8 with ``pw[7] != 0`` asks for the powers without the kinetic energy (``pw[0]`` is left
-    as it is; the step loops need it at stored states only), unless mass-proportional damping
-    needs it for its power. ``Fm`` (3 ne, 4, 3) is scratch for ``M hdot``.
+    nodal external (and aerodynamic) generalized forces, ``Hd`` the nodal rates. Without
+    ``kinetic`` the kinetic energy is not evaluated (``pw[0]`` is left as it is; the step loops
+    need it at stored states only), unless mass-proportional damping needs it for its power.
+    ``Fm`` (3 ne, 4, 3) is scratch for ``M hdot``.
     """
     beam = sa.beam
     lay = sa.layout
     ne = beam.lengths.shape[0]
     ns = lay.n_strain
-    kinetic = pw.shape[0] == 7 or pw[7] == 0.0 or has_mass_damping(beam)
+    kinetic = kinetic or has_mass_damping(beam)
     # power of the external and aerodynamic loads, node by node (short dependency chains)
     p_ext = 0.0
     for m in range(3 * ne):
@@ -186,32 +230,31 @@ def evaluation_workspace(ne, n):
 
 
 @njit(cache=True)
-def evaluate(x, v, a, t, lf, sa, S, j1, cx, cv, ca, xscale, skip_ext, pw, ws):
+def evaluate(x, v, a, t, lf, sa, req, xscale, S, pw, ws):
     """The system's compiled evaluation: the residual and, on request, tangent columns and powers.
 
     Returns the residual ``r(X, V, A, t)`` with external loads (and prescribed voltages) scaled
     by ``lf``: a row of the workspace ``ws`` (:func:`evaluate_into` does the work and returns
     nothing, for compiled callers: a function that returns no array is compiled without
-    reference counts). The arguments are those of
-    :func:`evaluate_into`.
+    reference counts). The arguments are those of :func:`evaluate_into`.
     """
-    evaluate_into(x, v, a, t, lf, sa, S, j1, cx, cv, ca, xscale, skip_ext, pw, ws)
+    evaluate_into(x, v, a, t, lf, sa, req, xscale, S, pw, ws)
     return ws[5][0]
 
 
 @njit(cache=True)
-def evaluate_into(x, v, a, t, lf, sa, S, j1, cx, cv, ca, xscale, skip_ext, pw, ws):
+def evaluate_into(x, v, a, t, lf, sa, req, xscale, S, pw, ws):
     """:func:`evaluate` without the return value: the residual ``r(X, V, A, t)``, external loads
-    (and prescribed voltages) scaled by ``lf``, goes into ``ws[5][0]``.
+    (and prescribed voltages) scaled by ``lf``, goes into ``ws[5][0]``; ``req``
+    (:class:`EvalRequest`) says what else:
 
-    * ``j1 > 0``: also columns ``0:j1`` of the tangent ``cx dr/dX + cv dr/dV + ca dr/dA`` into
-      ``S`` by one-sided differences of the residual (O(ne) each, so O(ne^2) in all);
-      ``skip_ext`` skips the extension columns, which ``EA`` dominates (the time integrator
-      refreshes only the twist and bending columns, which follow the configuration).
-    * ``pw`` of length 7: the energies and powers at (X, V, A) into it (:func:`_powers_into`;
-      length 8 with ``pw[7] != 0``: the powers without the kinetic energy);
-      ``j1 < 0`` then skips the generalized forces (only the inflow rows of the returned
-      residual are filled, the others are zero).
+    * ``req.n_columns > 0``: columns ``0:n_columns`` of the tangent
+      ``cx dr/dX + cv dr/dV + ca dr/dA`` into ``S`` by one-sided differences of the residual
+      (O(ne) each, so O(ne^2) in all), with steps sized on ``xscale``; ``skip_extension`` skips
+      the extension columns.
+    * ``req.energies``: the energies and powers at (X, V, A) into ``pw`` (length 7,
+      :func:`_powers_into`); ``req.forces = False`` skips the generalized forces (only the
+      inflow rows of the returned residual are filled, the others are zero).
 
     One kernel for the three: every compiled kernel that calls the kinematics re-optimizes all
     of their code when it is first compiled, so a tangent and an energy kernel of their own
@@ -228,6 +271,12 @@ def evaluate_into(x, v, a, t, lf, sa, S, j1, cx, cv, ca, xscale, skip_ext, pw, w
     R = ws[5]
     if ws[0].shape[0] != 3 * ne or R.shape[1] != n:
         raise ValueError("evaluate: the workspace is sized for another model (see evaluation_workspace)")
+    if req.energies and pw.shape[0] < 7:
+        raise ValueError("evaluate: energies need pw of length 7")
+    j1 = req.n_columns
+    cx = req.cx
+    cv = req.cv
+    ca = req.ca
     r0 = R[0]
     if j1 > 0:
         rp = R[1]
@@ -243,7 +292,6 @@ def evaluate_into(x, v, a, t, lf, sa, S, j1, cx, cv, ca, xscale, skip_ext, pw, w
         xp = x
         vp = v
         ap = a
-    nopw = pw[:0]
     # passes: the unperturbed one (k = 0), the first-order states' columns (their coordinates
     # and rates do not enter the kinematics: nothing to recompute), then the strain columns from
     # the tip inwards, so that each pass recomputes the kinematics from its element on only and
@@ -260,7 +308,7 @@ def evaluate_into(x, v, a, t, lf, sa, S, j1, cx, cv, ca, xscale, skip_ext, pw, w
         else:
             j = min(j1, ns) - 1 - (k - 1 - n_first)
             e0 = j // 4
-        if skip_ext and j >= 0 and j < ns and j % 4 == 0:
+        if req.skip_extension and j >= 0 and j < ns and j % 4 == 0:
             continue
         h = 1.0
         if j >= 0:
@@ -280,7 +328,8 @@ def evaluate_into(x, v, a, t, lf, sa, S, j1, cx, cv, ca, xscale, skip_ext, pw, w
             xp[j] = x[j] + cx * h
             vp[j] = v[j] + cv * h
             ap[j] = a[j] + ca * h
-        _residual_body(xp, vp, ap, t, lf, sa, pw if j < 0 else nopw, j1 < 0, e0, ws, r0 if j < 0 else rp)
+        _residual_body(xp, vp, ap, t, lf, sa, req.energies and j < 0, req.kinetic, req.forces, pw, e0, ws,
+                       r0 if j < 0 else rp)
         if j < 0:
             continue
         xp[j] = x[j]
@@ -291,32 +340,27 @@ def evaluate_into(x, v, a, t, lf, sa, S, j1, cx, cv, ca, xscale, skip_ext, pw, w
 
 
 @njit(cache=True, inline="always")
-def evaluate_residual(ev, x, v, a, t, lf, sa, S0, e0, ws):
-    """:func:`evaluate_into` (passed as ``ev``) in its residual-only mode, for compiled callers;
+def evaluate_residual(ev, x, v, a, t, lf, sa, ws):
+    """:func:`evaluate_into` (passed as ``ev``) for the residual alone, for compiled callers;
     returns the residual (a row of ``ws``).
 
-    ``ev`` is :func:`evaluate_into` itself, or a first-class function of its signature
-    (:func:`evaluate_function_type`) through which the fixed-step loop calls it without holding
-    a copy of its code (see :func:`piezowing.solvers.genalpha.march`).
-
-    ``S0`` (0 x 0) and ``e0`` (length 0) are placeholder arrays the caller allocates once. The
-    mode arguments are formed at run time here: literal constants passed from compiled code
-    would compile another specialization of :func:`evaluate_into` (first-run compile time;
-    ``tests/test_compile_specializations.py``). Inlined: no kernel of its own (a kernel taking
-    ``evaluate_into`` itself as an argument could not be cached: the dispatcher is a dynamic
-    global).
+    ``ev`` is :func:`evaluate_into` itself, or a first-class function of its signature through
+    which the fixed-step loop calls it without holding a copy of its code (see
+    :mod:`piezowing.kernels`). Inlined: no kernel of its own (a kernel taking ``evaluate_into``
+    itself as an argument could not be cached: the dispatcher is a dynamic global).
     """
-    n = x.shape[0]
-    ev(x, v, a, t, lf, sa, S0, n - n, 0.0, 0.0, 0.0, e0, n < 0, e0, ws)
+    e = x[:0]
+    ev(x, v, a, t, lf, sa, residual_request(x.shape[0]), e, ws[5][:0], e, ws)
     return ws[5][0]
 
 
 @njit(cache=True, inline="always")
-def evaluate_energies(ev, x, v, a, t, sa, S0, e0, pw, ws):
-    """:func:`evaluate_into` in its energies-only mode (see :func:`evaluate_residual`): ``pw`` gets
-    (kinetic, strain, electric_stored, p_ext, p_damp, p_load, p_source) at (X, V, A)."""
-    n = x.shape[0]
-    ev(x, v, a, t, 1.0, sa, S0, -1 - (n - n), 0.0, 0.0, 0.0, e0, n < 0, pw, ws)
+def evaluate_energies(ev, x, v, a, t, sa, kinetic, pw, ws):
+    """:func:`evaluate_into` for the energies alone (see :func:`evaluate_residual`): ``pw`` gets
+    (kinetic, strain, electric_stored, p_ext, p_damp, p_load, p_source) at (X, V, A); the
+    kinetic energy only if ``kinetic``."""
+    e = x[:0]
+    ev(x, v, a, t, 1.0, sa, energies_request(x.shape[0], kinetic), e, ws[5][:0], pw, ws)
 
 
 @njit(cache=True)
@@ -324,8 +368,6 @@ def tangent_central(x, v, a, t, lf, which, xscale, sa):
     """Central-difference derivative of the residual w.r.t. X (0), V (1) or A (2)."""
     n = x.shape[0]
     S = np.zeros((n, n))
-    S0 = np.empty((0, 0))
-    e0 = np.empty(0)
     ws = evaluation_workspace(sa.layout.n_elements, n)
     rp = np.empty(n)
     for j in range(n):
@@ -345,10 +387,10 @@ def tangent_central(x, v, a, t, lf, which, xscale, sa):
         else:
             ap[j] += h
             am[j] -= h
-        r = evaluate_residual(evaluate_into, xp, vp, ap, t, lf, sa, S0, e0, ws)
+        r = evaluate_residual(evaluate_into, xp, vp, ap, t, lf, sa, ws)
         for i in range(n):
             rp[i] = r[i]  # the next call overwrites r (a row of ws)
-        rm = evaluate_residual(evaluate_into, xm, vm, am, t, lf, sa, S0, e0, ws)
+        rm = evaluate_residual(evaluate_into, xm, vm, am, t, lf, sa, ws)
         for i in range(n):
             S[i, j] = (rp[i] - rm[i]) / (2.0 * h)
     return S

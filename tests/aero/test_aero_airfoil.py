@@ -5,10 +5,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from piezowing.aero.airfoil import inflow_forcing, midchord_loads, reference_axis_loads
+from reference_solutions.airfoil import inflow_forcing, midchord_loads, reference_axis_loads
 from piezowing.aero.inflow import inflow_matrices
-from piezowing.aero.theodorsen import theodorsen
-from piezowing.aero.typical_section import typical_section_state_space
+from reference_solutions.theodorsen import theodorsen
+from reference_solutions.typical_section import typical_section_state_space
 
 RNG = np.random.default_rng(1234)
 S = 1000  # strips

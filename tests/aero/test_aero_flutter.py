@@ -29,7 +29,7 @@ import scipy.linalg as sla
 from scipy.optimize import brentq, curve_fit
 
 from piezowing.aero.inflow import inflow_matrices
-from piezowing.aero.theodorsen import theodorsen
+from reference_solutions.theodorsen import theodorsen
 from piezowing.beam.section import sectional_mass_matrix
 from piezowing.model import ModelBuilder
 from piezowing.solvers.dynamic import simulate

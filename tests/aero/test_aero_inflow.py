@@ -15,8 +15,8 @@ from piezowing.aero.inflow import (
     inflow_state_matrix,
     lambda0,
 )
-from piezowing.aero.theodorsen import kussner_sears, theodorsen, wagner_jones
-from piezowing.aero.typical_section import (
+from reference_solutions.theodorsen import kussner_sears, theodorsen, wagner_jones
+from reference_solutions.typical_section import (
     lift_transfer,
     step_response,
     typical_section_state_space,

@@ -14,7 +14,7 @@ from piezowing.model.parameters import with_flight_condition
 import pytest
 import scipy.linalg as sla
 
-from piezowing.aero.airfoil import inflow_forcing, midchord_loads, reference_axis_loads
+from reference_solutions.airfoil import inflow_forcing, midchord_loads, reference_axis_loads
 from piezowing.aero.inflow import inflow_matrices
 from piezowing.beam.kinematics import forward
 from piezowing.beam.section import sectional_mass_matrix

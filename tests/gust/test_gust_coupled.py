@@ -16,7 +16,7 @@ import xarray as xr
 
 import piezowing as pw
 from piezowing.aero.inflow import inflow_matrices
-from piezowing.aero.theodorsen import kussner_sears, wagner_jones
+from reference_solutions.theodorsen import kussner_sears, wagner_jones
 from piezowing.beam.kinematics import forward
 from piezowing.build import build_model
 from piezowing.ensemble import ensemble_statistics, run_ensemble

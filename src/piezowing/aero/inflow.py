@@ -43,7 +43,7 @@ with (indices :math:`n, m = 1..N`)
 For :math:`N = 6`, :math:`\mathbf b = (30, -210, 560, -630, 252, -1)`.
 
 The bracket on the right-hand side is the time rate of the downwash at the
-three-quarter-chord point (see :func:`piezowing.aero.airfoil.inflow_forcing`);
+three-quarter-chord point (see ``inflow_forcing`` of the tests' reference code (tests/reference_solutions/airfoil.py));
 :math:`\lambda_0` is the induced (downward) inflow that reduces the circulatory
 lift.  All arrays are float64.
 """
@@ -235,7 +235,7 @@ def inflow_derivative(
         Inflow states (m/s).
     forcing : array_like, shape (S,) or scalar
         Right-hand side :math:`f` (m/s^2), see
-        :func:`piezowing.aero.airfoil.inflow_forcing`.
+        ``inflow_forcing`` of the tests' reference code (tests/reference_solutions/airfoil.py).
 
     Returns
     -------

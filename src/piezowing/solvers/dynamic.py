@@ -16,7 +16,7 @@ from ..model.parameters import SystemArrays
 from ..piezo.circuits import PORT_PRESCRIBED
 from ..system import step_mass_rows
 from .common import SolverError, block_scales, rate_atol, single_thread_blas
-from .genalpha import GeneralizedAlpha, MarchSettings, MarchState, Output, StepControl, StoredTangent, Tolerances
+from .genalpha import AdaptiveSettings, GeneralizedAlpha, MarchSettings, MarchState, Output, StepControl, StoredTangent, Tolerances
 from .settings import NewtonSettings
 
 STATUS_TEXT = {0: "complete", 1: "Newton iteration failed to converge", 2: "state became non-finite",
@@ -209,16 +209,20 @@ def _simulate_adaptive(sa, x0, v0, t_end_s, integrator, newton, sc, t0_s, progre
         chunks_v.append(v[None].copy())
         chunks_a.append(a[None].copy())
         chunks_e.append(e0)
+        settings = AdaptiveSettings(am, af, beta, gamma, float(newton.rtol), int(newton.max_iter),
+                                    float(newton.contraction), float(newton.kappa), bool(newton.broyden), float(sc.rtol),
+                                    e_atol, float(sc.dt_min_s), float(sc.dt_max_s), float(sc.safety), float(sc.shrink),
+                                    float(sc.grow))
+        state = MarchState(x, v, a, at, np.zeros(n), W, p_prev)
+        tol = Tolerances(atol, xs, blocks)
         t = t0_s
         h = integrator.dt_s
         try:
             while t < t_end_s - 1e-14:
                 m = 2000
-                bt, bx, bv, ba, be = np.zeros(m), np.zeros((m, n)), np.zeros((m, n)), np.zeros((m, n)), np.zeros((m, 7))
-                status, k, t, i_out, h, nr, ni = march_adaptive(
-                    x, v, a, at, t, h, t_end_s, am, af, beta, gamma, newton.rtol, newton.max_iter, newton.contraction,
-                    newton.kappa, atol, xs, W, p_prev, sa, bt, bx, bv, ba, be, 0, blocks, sc.rtol, e_atol, sc.dt_min_s, sc.dt_max_s,
-                    sc.safety, sc.shrink, sc.grow, m, newton.broyden)
+                out = Output(np.zeros(m), np.zeros((m, n)), np.zeros((m, n)), np.zeros((m, n)), np.zeros((m, 7)))
+                bt, bx, bv, ba, be = out
+                status, k, t, i_out, h, nr, ni = march_adaptive(settings, state, t, h, t_end_s, tol, out, 0, m, sa)
                 steps += k
                 rej += nr
                 iters += ni

@@ -29,7 +29,7 @@ import numpy as np
 
 from .._jit import njit
 
-from ..system import evaluate_energies, evaluate_into, evaluate_residual, evaluation_workspace
+from ..system import evaluate_energies, evaluate_into, evaluate_residual, evaluation_workspace, tangent_request
 from .settings import PREDICTORS, NewtonSettings  # noqa: F401  (re-exported)
 from .linalg import inverse_into, lu_factor_scratch_into, row_envelopes, schur_solve_columns_into, transpose_into
 
@@ -167,8 +167,6 @@ def _newton(x1, v1, a1, t1, cx, cv, Sinv, atol, rtol, vref, max_iter, contractio
     drifts with the configuration between refreshes; the update is kept for later steps.
     """
     n = x1.shape[0]
-    S0 = np.empty((0, 0))  # placeholders of evaluate_residual
-    e0 = np.empty(0)
     prev_err = 1e300
     err0 = 1e300
     s_old = np.empty(n)
@@ -185,7 +183,7 @@ def _newton(x1, v1, a1, t1, cx, cv, Sinv, atol, rtol, vref, max_iter, contractio
     improved = False
     its = max_iter
     for it in range(max_iter):
-        r = evaluate_residual(evaluate_into, x1, v1, a1, t1, 1.0, sa, S0, e0, ws)
+        r = evaluate_residual(evaluate_into, x1, v1, a1, t1, 1.0, sa, ws)
         want_w = broyden and it > 0
         broyden_pass(Sinv, u, w, pending, r, s_old, g, wn, want_w)
         pending = n < 0
@@ -229,19 +227,15 @@ def _newton(x1, v1, a1, t1, cx, cv, Sinv, atol, rtol, vref, max_iter, contractio
 
 
 @njit(cache=True, inline="always")  # glue: inlined so its callees are optimized once, in march
-def _record(ev, x, v, a, t, h, W, p_prev, sa, out_t, out_x, out_v, out_a, out_e, i_out, store, energy, ws, pw, S0,
-            e0):
+def _record(ev, x, v, a, t, h, W, p_prev, sa, out_t, out_x, out_v, out_a, out_e, i_out, store, energy, ws, pw):
     """Accumulate the energy terms over the step (trapezoidal) and store the state if asked.
 
     Without ``energy`` the energy terms are not evaluated (``pw``, the caller's zeroed array of
-    8, stays zero and zeros are stored); ``S0``, ``e0``: the placeholders of
-    :func:`~piezowing.system.evaluate_energies`. The kinetic energy is evaluated at the stored
-    states only (``pw[7]``, see :func:`~piezowing.system._powers_into`): the powers are needed
-    every step, the energies where they are stored (~1 us per step).
+    7, stays zero and zeros are stored). The kinetic energy is evaluated at the stored states
+    only: the powers are needed every step, the energies where they are stored (~1 us per step).
     """
     if energy:
-        pw[7] = 0.0 if store else 1.0
-        evaluate_energies(ev, x, v, a, t, sa, S0, e0, pw, ws)
+        evaluate_energies(ev, x, v, a, t, sa, store, pw, ws)
     T, U, Eel, pe, pd, pl, ps = pw[0], pw[1], pw[2], pw[3], pw[4], pw[5], pw[6]
     W[0] += 0.5 * h * (p_prev[0] + pe)
     W[1] += 0.5 * h * (p_prev[1] + pd)
@@ -282,10 +276,9 @@ def _tangent_derived(Di, BDi, DiC, aero, ns, i_strip, env_Di, beta_s, delta_s, B
 
 @njit(cache=True, inline="always")  # glue: inlined so its callees are optimized once, in march
 def _newton_schur(ev, x1, v1, a1, t1, cx, cv, ns, LU, piv, Di, BDiT, DiCT, env_Di, atol, rtol, vref, max_iter,
-                  contraction, kappa, sa, ws, S0, e0, g):
+                  contraction, kappa, sa, ws, g):
     """Modified Newton on A_{n+1} in place with the Schur-complement solve of the step's tangent
-    (see :func:`march`). Returns (converged, iterations, improved) as :func:`_newton`. ``S0``,
-    ``e0`` (the placeholders of :func:`~piezowing.system.evaluate_residual`) and ``g`` (length n)
+    (see :func:`march`). Returns (converged, iterations, improved) as :func:`_newton`. ``g`` (length n)
     are the caller's scratch arrays, allocated once per loop."""
     prev_err = 1e300
     err0 = 1e300
@@ -293,7 +286,7 @@ def _newton_schur(ev, x1, v1, a1, t1, cx, cv, ns, LU, piv, Di, BDiT, DiCT, env_D
     improved = False
     its = max_iter
     for it in range(max_iter):
-        r = evaluate_residual(ev, x1, v1, a1, t1, 1.0, sa, S0, e0, ws)
+        r = evaluate_residual(ev, x1, v1, a1, t1, 1.0, sa, ws)
         schur_solve_columns_into(r, ns, LU, piv, Di, BDiT, DiCT, env_Di, g)
         # the increment overwrites g (the next iteration solves into it again)
         err = _apply_increment(g, x1, v1, a1, cx, cv, atol, rtol, vref, g)
@@ -422,6 +415,27 @@ class Tolerances(NamedTuple):
     block_start: np.ndarray  # int64 block boundaries (StateLayout.block_starts)
 
 
+class AdaptiveSettings(NamedTuple):
+    """The error-controlled loop's settings (:func:`march_adaptive`; see :class:`StepControl`)."""
+
+    am: float  # generalized-alpha coefficients alpha_m, alpha_f, beta, gamma
+    af: float
+    beta: float
+    gamma: float
+    rtol: float  # Newton: relative tolerance on rate increments
+    max_iter: int
+    contraction: float
+    kappa: float
+    broyden: bool  # rank-one updates of the stored inverse
+    e_rtol: float  # local error: relative tolerance
+    e_atol: np.ndarray  # local error: absolute tolerance of each coordinate
+    dt_min: float  # step bounds, s
+    dt_max: float
+    safety: float  # step factor safety * e^(-1/3), within [shrink, grow]
+    shrink: float
+    grow: float
+
+
 class Output(NamedTuple):
     """The stored history (rows filled from ``i_out`` on)."""
 
@@ -504,9 +518,7 @@ def _march(ev, mass_fn, schur_fn, settings, state, t, n_steps, tangent, tol, out
     env_Di = np.zeros((n - ns, 2), dtype=np.int64)
     ws = evaluation_workspace(sa.layout.n_elements, n)
     g = np.empty(n)  # scratch of the Newton loop and the step's energy terms
-    pw = np.zeros(8)  # the step's energy terms and _record's flag
-    S0 = np.empty((0, 0))
-    e0 = np.empty(0)
+    pw = np.zeros(7)  # the step's energy terms
     nst = Mref.shape[0] - ns  # strips whose inflow rows follow the configuration (see step_mass_into)
     i_strip = sa.layout.inflow_start - ns  # first inflow state within the first-order block
     # B D^-1 and D^-1 C by columns (schur_solve_columns_into): the stored tangent's, and the
@@ -568,8 +580,8 @@ def _march(ev, mass_fn, schur_fn, settings, state, t, n_steps, tangent, tol, out
                     for i in range(n):
                         for j in range(ns):
                             Sold[i, j] = S[i, j]
-                ev(x1, v1, a1, t1, 1.0, sa, S, ns if attempt < 2 else n, cx, cv, 1.0, xscale, attempt < 2,
-                   np.empty(0), ws)
+                ev(x1, v1, a1, t1, 1.0, sa, tangent_request(ns if attempt < 2 else n, cx, cv, 1.0, attempt < 2), xscale,
+                   S, pw, ws)
                 if wn < 1.0:
                     for i in range(n):
                         for j in range(ns):
@@ -603,7 +615,7 @@ def _march(ev, mass_fn, schur_fn, settings, state, t, n_steps, tangent, tol, out
                     continue
             converged, it_used, improved = _newton_schur(ev, x1, v1, a1, t1, cx, cv, ns, LU, piv, Di, BDiT, DiCsT,
                                                          env_Di, atol, rtol, vref, max_iter, contraction, kappa, sa, ws,
-                                                         S0, e0, g)
+                                                         g)
             n_iter_total += it_used
             if converged:
                 break
@@ -627,7 +639,7 @@ def _march(ev, mass_fn, schur_fn, settings, state, t, n_steps, tangent, tol, out
         if not finite:
             return 2, step + 1, t, i_out, n_refresh, n_iter_total
         i_out = _record(ev, x, v, a, t, h, W, p_prev, sa, out_t, out_x, out_v, out_a, out_e, i_out,
-                        (step + 1) % out_every == 0, energy, ws, pw, S0, e0)
+                        (step + 1) % out_every == 0, energy, ws, pw)
     return 0, n_steps, t, i_out, n_refresh, n_iter_total
 
 
@@ -665,14 +677,21 @@ class StepControl:
 
 
 @njit(cache=True)
-def march_adaptive(x, v, a, at, t, h, t_stop, am, af, beta, gamma, rtol, max_iter, contraction, kappa, atol, xscale,
-                   W, p_prev, sa, out_t, out_x, out_v, out_a, out_e, i_out, block_start, e_rtol, e_atol,
-                   dt_min, dt_max, safety, shrink, grow, max_steps, broyden):
-    """Error-controlled steps from t until t_stop (or until the output buffer is full).
+def march_adaptive(settings, state, t, h, t_stop, tol, out, i_out, max_steps, sa):
+    """Error-controlled steps from ``t`` with first step ``h`` until ``t_stop`` (or until the
+    output buffer is full, or ``max_steps``).
 
-    Every accepted step is stored. Returns (status, steps, t, i_out, h_next, n_reject, n_iter).
-    status: 0 reached t_stop or buffer full, 1 Newton failed at dt_min, 2 non-finite.
+    ``settings`` (:class:`AdaptiveSettings`), ``state`` (:class:`MarchState`, advanced in place;
+    its ``a_hist`` is not used: the predictor is the last acceleration), ``tol``
+    (:class:`Tolerances`), ``out`` (:class:`Output`, filled from row ``i_out``). Every accepted
+    step is stored. Returns (status, steps, t, i_out, h_next, n_reject, n_iter). status: 0
+    reached t_stop or buffer full, 1 Newton failed at dt_min, 2 non-finite.
     """
+    (am, af, beta, gamma, rtol, max_iter, contraction, kappa, broyden, e_rtol, e_atol, dt_min, dt_max, safety, shrink,
+     grow) = settings
+    x, v, a, at, _, W, p_prev = state
+    atol, xscale, block_start = tol
+    out_t, out_x, out_v, out_a, out_e = out
     n = x.shape[0]
     vref = np.zeros(n)
     steps = 0
@@ -683,9 +702,7 @@ def march_adaptive(x, v, a, at, t, h, t_stop, am, af, beta, gamma, rtol, max_ite
     Sinv = np.zeros((n, n))
     work = np.empty((n, n))
     ws = evaluation_workspace(sa.layout.n_elements, x.shape[0])
-    pw = np.zeros(8)  # the step's energy terms and _record's flag
-    S0 = np.empty((0, 0))
-    e0 = np.empty(0)
+    pw = np.zeros(7)  # the step's energy terms
     ce = abs(beta - 1.0 / 6.0)
     while t < t_stop - 1e-14 and i_out < out_t.shape[0] and steps < max_steps:
         h = min(h, t_stop - t, dt_max)
@@ -700,8 +717,8 @@ def march_adaptive(x, v, a, at, t, h, t_stop, am, af, beta, gamma, rtol, max_ite
         x1 = x + h * v + h * h * (0.5 - beta) * at + h * h * beta * at1
         v1 = v + h * (1.0 - gamma) * at + h * gamma * at1
         if h_tan != h:
-            # n < 0: a runtime False (a literal argument would compile a second specialization)
-            evaluate_into(x1, v1, a1, t1, 1.0, sa, S, n, cx, cv, 1.0, xscale, n < 0, np.empty(0), ws)
+            # n < 0: a run-time False (a literal would compile a second specialization)
+            evaluate_into(x1, v1, a1, t1, 1.0, sa, tangent_request(n, cx, cv, 1.0, n < 0), xscale, S, pw, ws)
             if not inverse_into(S, Sinv, work):
                 return 1, steps, t, i_out, h, n_rej, n_iter_total
             h_tan = h
@@ -738,6 +755,6 @@ def march_adaptive(x, v, a, at, t, h, t_stop, am, af, beta, gamma, rtol, max_ite
                 return 2, steps, t, i_out, h, n_rej, n_iter_total
         # e_rtol > 0 (validated): a run-time True, a literal would compile another specialization
         i_out = _record(evaluate_into, x, v, a, t, h, W, p_prev, sa, out_t, out_x, out_v, out_a, out_e, i_out, True,
-                        e_rtol > 0.0, ws, pw, S0, e0)
+                        e_rtol > 0.0, ws, pw)
         h = max(dt_min, min(dt_max, h * fac))
     return 0, steps, t, i_out, h, n_rej, n_iter_total

@@ -3,7 +3,7 @@ r"""Linear 2-D typical section with finite-state inflow (prescribed motion).
 A rigid thin airfoil of semichord :math:`b` flies at constant speed :math:`U` in air
 of density :math:`\rho`.  Its reference axis lies :math:`a_h b` behind the
 midchord (Theodorsen's :math:`a`; :math:`d = a_h b` in the notation of
-:mod:`piezowing.aero.airfoil`).  Prescribed plunge :math:`h(t)` (positive **up**,
+:mod:`reference_solutions.airfoil`).  Prescribed plunge :math:`h(t)` (positive **up**,
 along a0_z) and pitch :math:`\alpha(t)` (nose-up) are small, so, linearised,
 :math:`\dot y = U`, :math:`\dot z = \dot h - U\alpha`, :math:`\ddot z = \ddot h`.
 
@@ -24,8 +24,8 @@ is the inflow forcing (rate of the 3/4-chord downwash
 :math:`w_{3/4} = U\alpha - \dot h + b(\tfrac12 - a_h)\dot\alpha`), and outputs
 :math:`\mathbf y = (l, m_{ref}, l_c)`: total lift, moment about the reference axis
 (nose-up) and circulatory lift :math:`l_c = 2\pi\rho b U (w_{3/4} - \lambda_0)`,
-built from :func:`piezowing.aero.airfoil.midchord_loads` and
-:func:`piezowing.aero.airfoil.reference_axis_loads`.
+built from :func:`reference_solutions.airfoil.midchord_loads` and
+:func:`reference_solutions.airfoil.reference_axis_loads`.
 
 Because the circulatory lift depends on the motion only through :math:`w_{3/4}`,
 the finite-state lift-deficiency function is, for any motion and any :math:`a_h`,
@@ -50,7 +50,7 @@ from numpy.typing import ArrayLike, NDArray
 from scipy.linalg import expm
 
 from .airfoil import midchord_loads, reference_axis_loads
-from .inflow import inflow_matrices, lambda0
+from piezowing.aero.inflow import inflow_matrices, lambda0
 
 __all__ = [
     "SectionStateSpace",
@@ -144,7 +144,7 @@ def typical_section_state_space(
     Notes
     -----
     The output matrices are obtained by evaluating the (linear) load functions of
-    :mod:`piezowing.aero.airfoil` on unit states/inputs, so the model is exactly the
+    :mod:`reference_solutions.airfoil` on unit states/inputs, so the model is exactly the
     linearisation of the strip loads used elsewhere in the package.
     """
     mats = inflow_matrices(n_states)
