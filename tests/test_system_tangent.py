@@ -63,9 +63,10 @@ def test_tangent_matches_central_differences(lco_state):
     # one-sided differences with a 1e-7 relative step; this random state is far more curved
     # than a converged motion: strain columns 6.5e-5 measured (limit 2e-4); the first-order
     # states' columns (flux, inflow: the residual is at most quadratic there) are held to
-    # 1e-5, against 5e-3 with the old step sized on their drifting coordinates
+    # 5e-5, against 5e-3 with the old step sized on their drifting coordinates: their error is
+    # rounding (0.5-1.7e-5 measured on states a few 1e-17 apart)
     assert col_err[:ns].max() < 2e-4, (int(np.argmax(col_err[:ns])), col_err[:ns].max())
-    assert col_err[ns:].max() < 1e-5, (ns + int(np.argmax(col_err[ns:])), col_err[ns:].max())
+    assert col_err[ns:].max() < 5e-5, (ns + int(np.argmax(col_err[ns:])), col_err[ns:].max())
 
 
 def test_tangent_is_the_directional_derivative(lco_state):

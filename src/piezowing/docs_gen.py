@@ -313,10 +313,11 @@ energy balance that is mostly residual; 128 + N stopped by signal N (130 Ctrl-C,
 - **Energy balance**: a dynamic result carries `attrs energy_balance_relative`, the largest
   energy-balance residual over the largest gross energy stored or exchanged. Above
   `energy_balance_rtol` = 0.05 the run is flagged (`energy_balance_ok = 0`, a warning);
-  above 0.5 (the residual is most of the energy exchanged, as with absurd inputs) the command
-  line also exits 1. Converged runs of the built-in cases close to 1e-7 - 7e-3; the built-in
-  limit cycle at its default step reaches 0.14 over 30 s and 0.37 over 100 s (the integrator's
-  numerical dissipation is not in the balance): it is flagged, and a smaller `dt_s` closes it.
+  above 0.25 (the residual is a large part of the energy exchanged, as with absurd inputs; the
+  measure saturates at 0.5 when a damper's work is all created energy) the command line also
+  exits 1. Converged runs of the built-in cases close to 1e-7 - 7e-3 (the 100 s limit cycle at
+  its default step: 3.2e-3); the integrator's own dissipation is part of the balance and is
+  reported as `numerical_dissipation`.
 - **Stability of equilibria**: a static result carries `attrs stable`, `n_unstable` and
   `min_stiffness_eigenvalue` (the lowest eigenvalue of the tangent relative to the elastic
   stiffness: 1 elastic only, 0 neutral, < 0 unstable); an unstable equilibrium is a warning.

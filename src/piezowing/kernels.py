@@ -135,6 +135,8 @@ def _march_jit(*args):
 evaluate = aot.entry("evaluate", system.evaluate)
 tangent_central = aot.entry("tangent_central", system.tangent_central)
 nodal_states = aot.entry("nodal_states", system.nodal_states)
+#: the static equilibrium's residual and analytic tangent (:func:`~piezowing.system.static_system_into`)
+static_system = aot.entry("static_system", system.static_system_into)
 evaluation_workspace = aot.entry("evaluation_workspace", system.evaluation_workspace)
 signal = aot.entry("signal", _signals.signal)
 forward_into = aot.entry("forward_into", kinematics.forward_into)
@@ -279,6 +281,10 @@ def exports() -> dict:
         "march_adaptive": (genalpha.march_adaptive.py_func, adaptive_sig),
         "tangent_central": (system.tangent_central.py_func, m2(v1, v1, v1, f8, f8, i8, v1, sa_type)),
         "nodal_states": (system.nodal_states.py_func, types.UniTuple(a3, 2)(v1, v1, sa_type)),
+        "static_system": (
+            system.static_system_into.py_func,
+            types.none(v1, f8, f8, f8, types.int64[::1], sa_type, v1, m2, WORKSPACE_TYPE),
+        ),
         "evaluation_workspace": (system.evaluation_workspace.py_func, WORKSPACE_TYPE(i8, i8)),
         "signal": (_signals.signal.py_func, f8(i8, f8, numba.typeof(typing.signals))),
         "forward_into": (kinematics.forward_into.py_func, types.none(i8, v1, v1, v1, v1, a3, m2, a3, a3, a3, a4, a4)),

@@ -522,11 +522,13 @@ def _attr_value(val):
 
 #: the energy balance residual, relative to the energy exchanged, above which a run is flagged
 #: (``attrs['energy_balance_ok'] = 0`` and an :class:`EnergyBalanceWarning`). Converged runs of
-#: the built-in cases close to 1e-7 - 7e-3; the limit cycle at its default step reaches 0.14
-#: over 30 s and 0.37 over 100 s (the integrator's numerical dissipation is not accounted).
+#: the built-in cases close to 1e-7 - 7e-3 (the 100 s limit cycle at its default step: 3.2e-3).
 ENERGY_BALANCE_RTOL = 0.05
-#: above this the residual is most of the energy exchanged: the command line exits 1
-ENERGY_BALANCE_FAIL = 0.5
+#: above this the residual is a large part of the energy exchanged: the command line exits 1.
+#: The measure saturates at 1/2 when a damper's work is all created energy (that work counts
+#: both in the residual and in the scale, with the conservative work that balances it), so the
+#: limit sits well below it.
+ENERGY_BALANCE_FAIL = 0.25
 
 
 class EnergyBalanceWarning(UserWarning):

@@ -29,11 +29,18 @@ from ._jit import njit
 from .aero.strips import apparent_mass_add, strip_loads_into
 from .beam.expmap import N_BASIS
 from .beam.forces import damped_accelerations_into, elastic_damping_add, has_mass_damping, strain_energy_damping_power
+from .beam.hessian import nodal_work_hessian_add
 from .beam.kinematics import adjoint_into, forward, forward_scratch_into, inertial_forces_into, point_inertia_add
 from .beam.mass import fill_across_elements, strain_mass_twists_into
-from .loads.external import external_forces_into
+from .loads.external import depend_on_configuration, external_forces_into
 from .model.parameters import SystemArrays
-from .piezo.circuits import circuit_rows_into, circuit_work_forces_into, coupling_add, electrical_energy_powers
+from .piezo.circuits import (
+    circuit_rows_into,
+    circuit_work_forces_into,
+    coupling_add,
+    electrical_energy_powers,
+    static_port_rows_into,
+)
 from .piezo.network import network_energy_powers, network_rows_into, network_work_forces_into
 
 __all__ = [
@@ -43,6 +50,7 @@ __all__ = [
     "evaluate_into",
     "evaluation_workspace",
     "nodal_states",
+    "static_system_into",
     "step_mass_into",
     "step_mass_rows",
     "tangent_central",
@@ -473,35 +481,227 @@ def evaluate_energies(ev, x, v, a, t, sa, kinetic, pw, ws):
 
 @njit(cache=True)
 def tangent_central(x, v, a, t, lf, which, xscale, sa):
-    """Central-difference derivative of the residual w.r.t. X (0), V (1) or A (2)."""
+    """Central-difference derivative of the residual w.r.t. X (0), V (1) or A (2), steps
+    ``1e-6 max(|x_j|, xscale_j)``.
+
+    Each column recomputes the kinematics from its element on only (as the one-sided columns of
+    :func:`evaluate_into`): the first-order states' columns first (their coordinates and rates
+    do not enter the kinematics), then the strain columns from the tip inwards. The residual does
+    not depend on the first-order states' coordinates (flux linkage, charge, inflow integral), so
+    their columns of ``dr/dX`` are zero and are not evaluated.
+    """
     n = x.shape[0]
+    ne = sa.layout.n_elements
+    ns = sa.layout.n_strain
     S = np.zeros((n, n))
-    ws = evaluation_workspace(sa.layout.n_elements, n)
-    rp = np.empty(n)
-    for j in range(n):
-        h = 1.0e-6 * max(abs(x[j]), xscale[j])
-        xp = x.copy()
-        vp = v.copy()
-        ap = a.copy()
-        xm = x.copy()
-        vm = v.copy()
-        am = a.copy()
-        if which == 0:
-            xp[j] += h
-            xm[j] -= h
-        elif which == 1:
-            vp[j] += h
-            vm[j] -= h
+    ws = evaluation_workspace(ne, n)
+    R = ws[5]
+    rp = R[0]
+    rm = R[1]
+    xp = R[2]
+    vp = R[3]
+    ap = R[4]
+    for i in range(n):
+        xp[i] = x[i]
+        vp[i] = v[i]
+        ap[i] = a[i]
+    pw = x[:0]
+    # the kinematics at (x, v, a), from the root (a run-time zero: a literal would type another
+    # specialization of the residual body)
+    _residual_body(xp, vp, ap, t, lf, sa, False, False, True, pw, ne - ne, ws, rp)
+    n_first = n - ns if which != 0 else 0
+    for k in range(n_first + ns):
+        if k < n_first:
+            j = ns + k
+            e0 = ne
         else:
-            ap[j] += h
-            am[j] -= h
-        r = evaluate_residual(evaluate_into, xp, vp, ap, t, lf, sa, ws)
-        for i in range(n):
-            rp[i] = r[i]  # the next call overwrites r (a row of ws)
-        rm = evaluate_residual(evaluate_into, xm, vm, am, t, lf, sa, ws)
+            j = ns - 1 - (k - n_first)
+            e0 = j // 4
+        h = 1.0e-6 * max(abs(x[j]), xscale[j])
+        for side in range(2):
+            d = h if side == 0 else -h
+            if which == 0:
+                xp[j] = x[j] + d
+            elif which == 1:
+                vp[j] = v[j] + d
+            else:
+                ap[j] = a[j] + d
+            _residual_body(xp, vp, ap, t, lf, sa, False, False, True, pw, e0, ws, rp if side == 0 else rm)
+        xp[j] = x[j]
+        vp[j] = v[j]
+        ap[j] = a[j]
         for i in range(n):
             S[i, j] = (rp[i] - rm[i]) / (2.0 * h)
     return S
+
+
+@njit(cache=True, no_cpython_wrapper=True, no_cfunc_wrapper=True)
+def _static_nodal_loads_into(t, lf, aero_scale, H, Hz, sa, F, Fa, lam, r_in):
+    """The nodal forces at rest (nodes ``H``, zero rates ``Hz``) into ``F``: the external loads
+    scaled by ``lf`` and the steady strip loads scaled by ``aero_scale`` (``Fa``, ``r_in``:
+    scratch; ``lam``: zeros, the strips' inflow, at least ``n_inflow`` long)."""
+    external_forces_into(t, lf, H, sa.beam, sa.loads, sa.signals, F)
+    if sa.layout.n_inflow > 0 and aero_scale != 0.0:
+        for m in range(Fa.shape[0]):
+            for i in range(4):
+                for j in range(3):
+                    Fa[m, i, j] = 0.0
+        ni = sa.layout.n_inflow
+        strip_loads_into(t, H, Hz, Hz, lam[:ni], lam[:ni], sa.aero, sa.signals, sa.beam.lengths, Fa, r_in[:ni])
+        for m in range(F.shape[0]):
+            for i in range(4):
+                for j in range(3):
+                    F[m, i, j] += aero_scale * Fa[m, i, j]
+
+
+@njit(cache=True)
+def static_system_into(y, t, lf, aero_scale, port_modes, sa, r, K, ws):
+    """The equations of a static equilibrium and their tangent, analytic.
+
+    Unknowns ``y``: the strains, then the port voltages (rates and accelerations zero). Into
+    ``r`` (length ``4 ne + n_port``) the residual: the strain rows of :func:`evaluate_into`
+    at rest, ``K_el (eps - eps0) - J^T F(H) - sum_p B_p v_p``, with the external loads scaled by
+    ``lf`` and the steady strip loads by ``aero_scale``, and the ports' static rows
+    (:func:`~piezowing.piezo.circuits.static_port_rows_into`, modes ``port_modes``). Into ``K``
+    (square, same size; empty: the residual alone) its derivative:
+
+        dr/d eps = K_el - d^2 <F, H> / d eps^2 - J^T (dF/dH) J,   dr/dv_p = -B_p,
+
+    the elastic stiffness, the geometric stiffness of the current nodal forces
+    (:func:`~piezowing.beam.hessian.nodal_work_hessian_add`) and, where the forces follow the
+    configuration (follower loads, moments, strips), their own derivative: ``dF/dH`` couples only
+    the nodes of one element (point loads act at a node, distributed and strip loads on their
+    element), so it is differenced for all elements at once, each of the 36 nodal components of
+    an element perturbed in every element together (central differences: exact for the loads'
+    linear and quadratic dependence on ``H``, O(h^2) for the strips).
+
+    ``ws``: an evaluation workspace (:func:`evaluation_workspace`) whose kinematics are left at
+    ``y``.
+    """
+    H, Hd, Hdd, Es, Ap, R, N3, P, E2, cf, A43, Y, gk = ws
+    lay = sa.layout
+    beam = sa.beam
+    ne = lay.n_elements
+    ns = lay.n_strain
+    npo = lay.n_port
+    m = ns + npo
+    with_tangent = K.shape[0] > 0
+    if y.shape[0] != m or r.shape[0] != m or (with_tangent and (K.shape[0] != m or K.shape[1] != m)):
+        raise ValueError("static_system_into: y, r and K must be sized for the strains and port voltages")
+    eps = y[:ns]
+    zero = R[3][:ns]
+    for i in range(ns):
+        zero[i] = 0.0
+    # from the root (a run-time zero: a literal would type another specialization)
+    forward_scratch_into(
+        ne - ne, eps, zero, zero, beam.lengths, beam.joints, beam.h_root, H, Hd, Hdd, Es, Ap, P, E2[0], E2[1], cf
+    )
+    Fe = N3[0]
+    lam = R[2]
+    for i in range(lam.shape[0]):
+        lam[i] = 0.0
+    _static_nodal_loads_into(t, lf, aero_scale, H, Hd, sa, Fe, N3[1], lam, R[4])
+    # strain rows: - J^T F + K_el (eps - eps0) - sum_p B_p v_p
+    Fm = N3[2]
+    for q in range(Fm.shape[0]):
+        for i in range(4):
+            for j in range(3):
+                Fm[q, i, j] = -Fe[q, i, j]
+    gen = R[5]
+    adjoint_into(eps, Fm, H, Es, Ap, beam.lengths, beam.joints, gen, A43[0], A43[1], Y, gk, A43[2])
+    for i in range(ns):
+        r[i] = gen[i]
+    elastic_damping_add(eps, zero, beam, r)
+    for p in range(npo):
+        Bp = sa.circuit.port_B[p]
+        vp = y[ns + p]
+        for i in range(ns):
+            r[i] -= Bp[i] * vp
+    if not with_tangent:
+        static_port_rows_into(t, lf, y, ns, port_modes, sa.circuit, sa.signals, beam.eps0, r, K)
+        return
+    # tangent of the strain rows
+    for i in range(ns):
+        for j in range(m):
+            K[i, j] = 0.0
+    for e in range(ne):
+        le = beam.lengths[e]
+        for i in range(4):
+            for j in range(4):
+                K[4 * e + i, 4 * e + j] = le * beam.stiffness[e, i, j]
+    follows = depend_on_configuration(sa.loads) or (lay.n_inflow > 0 and aero_scale != 0.0)
+    J = np.empty((3 * ne if follows else 0, 4, 3, ns))
+    nodal_work_hessian_add(eps, Fe, H, Es, beam.lengths, beam.joints, -1.0, K, J)
+    if follows:
+        _load_stiffness_add(t, lf, aero_scale, sa, J, ws, K)
+    for p in range(npo):
+        Bp = sa.circuit.port_B[p]
+        for i in range(ns):
+            K[i, ns + p] = -Bp[i]
+    static_port_rows_into(t, lf, y, ns, port_modes, sa.circuit, sa.signals, beam.eps0, r, K)
+
+
+@njit(cache=True, no_cpython_wrapper=True, no_cfunc_wrapper=True)
+def _load_stiffness_add(t, lf, aero_scale, sa, J, ws, K):
+    """``K[:4 ne, :4 ne] -= J^T (dF/dH) J`` with ``dF/dH`` element by element (see
+    :func:`static_system_into`); ``ws`` holds the kinematics at rest."""
+    H, Hd, Hdd, Es, Ap, R, N3, P, E2, cf, A43, Y, gk = ws
+    ne = sa.layout.n_elements
+    ns = sa.layout.n_strain
+    Hp = H.copy()
+    Fp = np.empty_like(H)
+    Fm = np.empty_like(H)
+    Fa = N3[1]
+    r_in = R[4]
+    D = np.zeros((ne, 36, 36))  # element, (node, row, component) of F, of H
+    big = 1.0
+    for q in range(H.shape[0]):
+        for i in range(4):
+            for j in range(3):
+                big = max(big, abs(H[q, i, j]))
+    h = 1.0e-6 * big
+    for k in range(3):
+        for i in range(4):
+            for j in range(3):
+                col = 12 * k + 3 * i + j
+                for e in range(ne):
+                    Hp[3 * e + k, i, j] = H[3 * e + k, i, j] + h
+                _static_nodal_loads_into(t, lf, aero_scale, Hp, Hd, sa, Fp, Fa, R[2], r_in)
+                for e in range(ne):
+                    Hp[3 * e + k, i, j] = H[3 * e + k, i, j] - h
+                _static_nodal_loads_into(t, lf, aero_scale, Hp, Hd, sa, Fm, Fa, R[2], r_in)
+                for e in range(ne):
+                    Hp[3 * e + k, i, j] = H[3 * e + k, i, j]
+                    for kk in range(3):
+                        for ii in range(4):
+                            for jj in range(3):
+                                D[e, 12 * kk + 3 * ii + jj, col] = (Fp[3 * e + kk, ii, jj] - Fm[3 * e + kk, ii, jj]) / (
+                                    2.0 * h
+                                )
+    DJ = np.empty((36, ns))
+    for e in range(ne):
+        nz = False
+        for a in range(36):
+            for b in range(36):
+                if D[e, a, b] != 0.0:
+                    nz = True
+        if not nz:
+            continue
+        nc = 4 * (e + 1)  # the strains upstream of the element's nodes and its own
+        for a in range(36):
+            for c in range(nc):
+                acc = 0.0
+                for b in range(36):
+                    dab = D[e, a, b]
+                    if dab != 0.0:
+                        acc += dab * J[3 * e + b // 12, (b % 12) // 3, b % 3, c]
+                DJ[a, c] = acc
+        for c1 in range(nc):
+            for c2 in range(nc):
+                acc = 0.0
+                for a in range(36):
+                    acc += J[3 * e + a // 12, (a % 12) // 3, a % 3, c1] * DJ[a, c2]
+                K[c1, c2] -= acc
 
 
 @njit(cache=True)

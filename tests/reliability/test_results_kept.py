@@ -343,7 +343,7 @@ def test_energy_balance_flagged_on_absurd_stiffness(tmp_path):
     path = _write_case(tmp_path / "absurd.yaml", d)
     with pytest.warns(results.EnergyBalanceWarning):
         ds = pw.run(pw.load_case(path))
-    # measured: residual 5.8e263 J, i.e. the whole of the energy exchanged
+    # measured: the damping's work is -1.6e260 J, all created energy: the measure saturates at 0.5
     assert ds.attrs["energy_balance_ok"] == 0
     assert ds.attrs["energy_balance_relative"] > results.ENERGY_BALANCE_FAIL
     r = invoke("run", path, "-o", tmp_path / "absurd.nc", "-q")

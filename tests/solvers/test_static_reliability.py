@@ -131,15 +131,19 @@ def test_heavy_wing_reaches_the_stable_hanging_branch(heavy, heavy_fine, setting
     assert heavy_fine.stable
 
 
-def test_large_step_lands_on_an_unstable_branch_and_says_so(heavy):
-    """The old algorithm (one full load step, no shape limit, no stability retries) lands on
-    the S-curled equilibrium: converged, but reported unstable."""
-    st = solve_static(heavy, StaticSettings(max_rotation_step=1e9, max_axial_step=1e9, stability_retries=0))
-    assert _tip(st, heavy)[0] < 0.0  # the S-curl: the tip is behind the root (measured -0.97 m)
+def test_large_step_lands_on_an_unstable_branch_and_says_so():
+    """One full load step without the safeguards (no shape limit, no stability retries) from the
+    undeformed wing 1500 times as heavy: Newton lands on an S-curled equilibrium, converged but
+    reported unstable; the default solver reaches the stable hanging branch."""
+    sa = _seed(1500.0)
+    st = solve_static(sa, StaticSettings(max_rotation_step=1e9, max_axial_step=1e9, stability_retries=0))
+    assert _tip(st, sa)[0] < 0.0  # the S-curl: the tip is behind the root (measured -1.29 m)
     assert not st.stable
-    # measured eigenvalues -5.44 and -0.51 of the elastic stiffness: two unstable directions
-    assert st.n_unstable == 2 and st.min_stiffness_eigenvalue < -0.1
-    assert "unstable equilibrium: 2 negative stiffness eigenvalues" in st.note
+    # measured eigenvalue -1.97 of the elastic stiffness: one unstable direction
+    assert st.n_unstable == 1 and st.min_stiffness_eigenvalue < -0.1
+    assert "unstable equilibrium: 1 negative stiffness eigenvalue" in st.note
+    default = solve_static(sa)
+    assert default.stable and _tip(default, sa)[0] > 0.0  # hanging: measured tip x = +1.12 m
 
 
 def test_seed_wing_static_is_stable_and_one_step():

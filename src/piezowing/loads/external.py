@@ -121,3 +121,23 @@ def external_forces_into(t, lf, H, beam, loads, signals, F):
                 F[n, 0, 2] += w * f2
                 if has_m:
                     add_moment(F[n], H[n], m0, m1, m2, w)
+
+
+@njit(cache=True, no_cpython_wrapper=True, no_cfunc_wrapper=True)
+def depend_on_configuration(loads):
+    """Whether the nodal forces of :func:`external_forces_into` change with the nodes' ``H``:
+    follower loads (given in the local frame) and moments (mapped onto the frame rows through
+    the frames themselves, :func:`add_moment`). Gravity and dead forces do not."""
+    for i in range(loads.pl_node.shape[0]):
+        if loads.pl_follower[i] != 0:
+            return True
+        for k in range(3, 6):
+            if loads.pl_vec[i, k] != 0.0:
+                return True
+    for i in range(loads.dl_elem.shape[0]):
+        if loads.dl_follower[i] != 0:
+            return True
+        for k in range(3, 6):
+            if loads.dl_vec[i, k] != 0.0:
+                return True
+    return False

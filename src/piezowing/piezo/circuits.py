@@ -15,6 +15,8 @@ The resistive network ``G`` holds loads across single ports and across ports wir
 
 from __future__ import annotations
 
+import numpy as np
+
 from .._jit import njit
 from ..loads.signals import signal
 
@@ -28,6 +30,58 @@ PORT_CIRCUIT = 2
 
 #: time constant of the prescribed-voltage rows (s): scales them like the charge balance
 TAU_PRESCRIBED_S = 1.0e-3
+
+
+#: a port's equation at a static equilibrium (no current flows): it keeps its charge (open:
+#: ``B_p . (eps - eps0) + C_p v_p = 0``), it is discharged through its load (``C_p v_p = 0``), or
+#: its voltage is prescribed (the prescribed-voltage row)
+STATIC_OPEN, STATIC_DISCHARGED, STATIC_PRESCRIBED = 0, 1, 2
+
+
+def static_port_modes(circuit) -> np.ndarray:
+    """Each port's equation at a static equilibrium (:data:`STATIC_OPEN`, ...): prescribed ports
+    hold their voltage, a port with a load network (conductance or R-L branch) is discharged,
+    any other port is open."""
+    npo = circuit.port_kind.shape[0]
+    loaded = np.any(np.reshape(circuit.port_G, (npo, npo)) != 0, axis=1) | (circuit.port_rl >= 0)
+    modes = np.where(loaded, STATIC_DISCHARGED, STATIC_OPEN).astype(np.int64)
+    modes[circuit.port_kind == PORT_PRESCRIBED] = STATIC_PRESCRIBED
+    return modes
+
+
+@njit(cache=True, no_cpython_wrapper=True, no_cfunc_wrapper=True)
+def static_port_rows_into(t, lf, y, ns, modes, circuit, signals, eps0, r, K):
+    """The ports' rows of the static equilibrium (unknowns ``y`` = strains, then port voltages)
+    into ``r[ns:]`` and, unless ``K`` is empty, their derivatives into ``K[ns:, :]`` (every entry
+    of those rows written)."""
+    m = y.shape[0]
+    tangent = K.shape[0] > 0
+    for p in range(m - ns):
+        i = ns + p
+        if tangent:
+            for j in range(m):
+                K[i, j] = 0.0
+        vp = y[i]
+        Cp = circuit.port_Cp[p]
+        if modes[p] == STATIC_PRESCRIBED:
+            u = lf * signal(circuit.port_sig[p], t, signals)
+            r[i] = Cp / TAU_PRESCRIBED_S * (vp - u)
+            if tangent:
+                K[i, i] = Cp / TAU_PRESCRIBED_S
+        elif modes[p] == STATIC_DISCHARGED:
+            r[i] = Cp * vp
+            if tangent:
+                K[i, i] = Cp
+        else:
+            Bp = circuit.port_B[p]
+            acc = Cp * vp
+            for j in range(ns):
+                acc += Bp[j] * (y[j] - eps0[j])
+            r[i] = acc
+            if tangent:
+                for j in range(ns):
+                    K[i, j] = Bp[j]
+                K[i, i] = Cp
 
 
 @njit(cache=True, no_cpython_wrapper=True, no_cfunc_wrapper=True)

@@ -57,13 +57,32 @@ def rate_atol(sa: SystemArrays, strain_rate: float, voltage: float, current: flo
     return at
 
 
+#: the thread-pool controller, with the BLAS libraries loaded when it was made (scanning the
+#: process's libraries costs ~0.4 ms: once, not on every solve)
+_CONTROLLER: dict = {}
+
+
+def _controller():
+    import sys
+
+    from threadpoolctl import ThreadpoolController
+
+    # SciPy's linear algebra may bring a BLAS of its own: look again once it is imported
+    key = "scipy.linalg" in sys.modules
+    ctl = _CONTROLLER.get(key)
+    if ctl is None:
+        _CONTROLLER.clear()
+        ctl = _CONTROLLER[key] = ThreadpoolController()
+    return ctl
+
+
 @contextlib.contextmanager
 def single_thread_blas():
     """Pin BLAS/LAPACK to one thread: small dense solves are far slower multithreaded."""
     try:
-        from threadpoolctl import threadpool_limits
+        ctl = _controller()
     except ImportError:  # pragma: no cover - threadpoolctl is a dependency
         yield
         return
-    with threadpool_limits(limits=1):
+    with ctl.limit(limits=1):
         yield

@@ -25,14 +25,12 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..model.parameters import SystemArrays, with_flight_condition
-from ..piezo.circuits import PORT_PRESCRIBED
 from .common import SolverError, single_thread_blas
 from .static import (
     STABILITY_TOL,
+    StaticProblem,
     StaticSettings,
     _condensed,
-    _static_residual,
-    _static_tangent,
     _step_size,
     elastic_scaling,
     solve_static,
@@ -109,16 +107,6 @@ def continue_equilibria(
         raise ValueError(f"continuation in {parameter} needs aerodynamics")
     lay = sa.layout
     ns, npo, n = lay.n_strain, lay.n_port, lay.n
-    open_mask = np.array(
-        [
-            sa.circuit.port_kind[p] != PORT_PRESCRIBED
-            and not np.any(sa.circuit.port_G[p] != 0)
-            and sa.circuit.port_rl[p] < 0
-            for p in range(npo)
-        ],
-        dtype=bool,
-    )
-    prescribed_mask = np.array([sa.circuit.port_kind[p] == PORT_PRESCRIBED for p in range(npo)], dtype=bool)
     P = abs(stop - start)
     static_settings = StaticSettings(
         max_rotation_step=settings.max_rotation_step, max_axial_step=settings.max_axial_step
@@ -126,13 +114,23 @@ def continue_equilibria(
     scaling = elastic_scaling(sa)
     out = ContinuationResult(parameter)
 
+    problems: dict = {}  # the equations at the last parameter values (one model each)
+
+    def problem(p):
+        if p not in problems:
+            s2, lf, ramp = model_at(sa, parameter, p)
+            if len(problems) > 4:
+                problems.clear()
+            problems[p] = (StaticProblem(s2, t, ramp), lf)
+        return problems[p]
+
     def res(y, p):
-        s2, lf, ramp = model_at(sa, parameter, p)
-        return _static_residual(y, lf, t, s2, open_mask, prescribed_mask, ns, npo, n, ramp)
+        prob, lf = problem(p)
+        return prob.residual(y, lf)
 
     def jac(y, p):
-        s2, lf, ramp = model_at(sa, parameter, p)
-        return _static_tangent(y, lf, t, s2, open_mask, prescribed_mask, ns, npo, n, ramp)
+        prob, lf = problem(p)
+        return prob.evaluate(y, lf)[1]
 
     def dr_dp(y, p):
         h = 1e-6 * max(abs(p), P)

@@ -66,6 +66,51 @@ def eigen(sa: SystemArrays, x_eq, v_eq=None, t: float = 0.0, max_abs: float = 1e
     return Eigen(lam[order], vec[:, order])
 
 
+def eigenvalues(sa: SystemArrays, x_eq, v_eq=None, t: float = 0.0, max_abs: float = 1e7) -> np.ndarray:
+    """The finite eigenvalues of :func:`eigen` (|lambda| < max_abs, sorted by decreasing real
+    part) without the eigenvectors, at a third of the cost.
+
+    A row without inertia whose only entry is its own damping (a prescribed-voltage port:
+    ``(C_p / tau) dv_p = 0``) fixes its rate at zero: that state is dropped (its eigenvalue is
+    the pencil's infinite one). The rest is reduced to the standard problem
+    ``[0 [I 0]; -M^-1 K[:, strain] -M^-1 C]``; if another row has no inertia, or ``M`` is
+    singular, the pencil's generalized eigenvalues are taken instead."""
+    lay = sa.layout
+    ns = lay.n_strain
+    M, C, K = linearize(sa, x_eq, v_eq, t)
+    n = M.shape[0]
+    no_mass = np.abs(M).max(axis=1) == 0
+    C_off = C - np.diag(np.diag(C))
+    fixed = no_mass & (np.abs(C_off).max(axis=1) == 0) & (np.abs(K).max(axis=1) == 0) & (np.diag(C) != 0)
+    keep = np.flatnonzero(~fixed)
+    with single_thread_blas():
+        if not no_mass[keep].any():
+            Mk, Ck, Kk = M[np.ix_(keep, keep)], C[np.ix_(keep, keep)], K[np.ix_(keep, np.arange(ns))]
+            try:
+                MK = sla.lu_solve(sla.lu_factor(Mk, check_finite=False), np.hstack([Kk, Ck]), check_finite=False)
+            except (np.linalg.LinAlgError, ValueError):
+                MK = None
+            if MK is not None and np.all(np.isfinite(MK)):
+                m = ns + keep.size
+                A = np.zeros((m, m))
+                A[:ns, ns : 2 * ns] = np.eye(ns)
+                A[ns:, :] = -MK
+                lam = sla.eigvals(A, check_finite=False)
+                lam = lam[np.isfinite(lam) & (np.abs(lam) < max_abs)]
+                return lam[np.argsort(-lam.real)]
+        m = ns + n
+        E = np.zeros((m, m))
+        A = np.zeros((m, m))
+        E[:ns, :ns] = np.eye(ns)
+        E[ns:, ns:] = M
+        A[:ns, ns : 2 * ns] = np.eye(ns)
+        A[ns:, :ns] = -K[:, :ns]
+        A[ns:, ns:] = -C
+        lam = sla.eigvals(A, E, check_finite=False)
+    lam = lam[np.isfinite(lam) & (np.abs(lam) < max_abs)]
+    return lam[np.argsort(-lam.real)]
+
+
 @dataclass
 class FlutterResult:
     speeds_m_s: np.ndarray
@@ -133,8 +178,7 @@ def growth(lam: np.ndarray, zeta_tol: float = 0.0) -> np.ndarray:
 def _critical(sa_at, solve_eq, U, min_freq_hz, max_freq_hz=np.inf):
     sa = sa_at(U)
     x, v = solve_eq(sa)
-    eg = eigen(sa, x, v)
-    lam = eg.eigenvalues
+    lam = eigenvalues(sa, x, v)
     w = np.abs(lam.imag)
     osc = lam[(w > 2 * np.pi * min_freq_hz) & (w <= 2 * np.pi * max_freq_hz)]
     real = lam[np.abs(lam.imag) <= 2 * np.pi * min_freq_hz]

@@ -3,9 +3,10 @@ and stability.
 
 Unknowns are the element strains and the port voltages. At equilibrium no current flows, so a
 port connected to a load network is discharged (v = 0), an open port keeps its charge
-(``B . (eps - eps0) + C_p v = 0``) and a prescribed port holds its voltage. The tangent is the
-central-difference derivative of the O(ne) residual (it contains the geometric stiffness of
-dead and follower loads).
+(``B . (eps - eps0) + C_p v = 0``) and a prescribed port holds its voltage. The tangent is analytic
+(:class:`StaticProblem`: the elastic stiffness, the geometric stiffness of the loads and the
+loads' own dependence on the configuration), formed in O(ne^2) by one compiled call with the
+residual.
 
 What the solver refuses to call converged:
 
@@ -32,10 +33,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..kernels import residual, tangent_central
+from ..kernels import static_system, workspace
 from ..model.parameters import SystemArrays
-from ..piezo.circuits import PORT_PRESCRIBED
-from .common import SolverError, block_scales, single_thread_blas
+from ..piezo.circuits import static_port_modes
+from .common import SolverError, single_thread_blas
 
 #: a negative stiffness eigenvalue (relative to the elastic stiffness) counts as unstable below
 #: this: the central-difference tangent is accurate to ~1e-8 of the elastic stiffness
@@ -106,55 +107,43 @@ def at_load_factor(sa: SystemArrays, lf: float) -> SystemArrays:
     return sa._replace(aero=sa.aero._replace(rho=sa.aero.rho * float(lf)))
 
 
-def _static_residual(y, lf, t, sa, open_mask, prescribed_mask, ns, npo, n, ramp=False):
-    if ramp:
-        sa = at_load_factor(sa, lf)
-    x = np.zeros(n)
-    v = np.zeros(n)
-    x[:ns] = y[:ns]
-    v[ns : ns + npo] = y[ns:]
-    r_full = residual(x, v, np.zeros(n), t, lf, sa)
-    r = np.empty(ns + npo)
-    r[:ns] = r_full[:ns]
-    for p in range(npo):
-        vp = y[ns + p]
-        if prescribed_mask[p]:
-            r[ns + p] = r_full[ns + p]
-        elif open_mask[p]:
-            r[ns + p] = sa.circuit.port_B[p] @ (y[:ns] - sa.beam.eps0) + sa.circuit.port_Cp[p] * vp
-        else:
-            r[ns + p] = sa.circuit.port_Cp[p] * vp
-    return r
+_NO_TANGENT = np.empty((0, 0))
 
 
-def _static_tangent(y, lf, t, sa, open_mask, prescribed_mask, ns, npo, n, ramp=False):
-    """Central-difference tangent of :func:`_static_residual` (compiled columns; port rows of
-    open and discharged ports exact)."""
-    if ramp:
-        sa = at_load_factor(sa, lf)
-    x = np.zeros(n)
-    v = np.zeros(n)
-    x[:ns] = y[:ns]
-    v[ns : ns + npo] = y[ns:]
-    a = np.zeros(n)
-    xs = block_scales(sa)
-    Kx = tangent_central(x, v, a, t, lf, 0, xs, sa)
-    m = ns + npo
-    K = np.empty((m, m))
-    K[:ns, :ns] = Kx[:ns, :ns]
-    if npo:
-        xs[ns : ns + npo] = 1.0  # voltage steps: 1e-6 max(|v|, 1 V)
-        Kv = tangent_central(x, v, a, t, lf, 1, xs, sa)
-        K[:ns, ns:] = Kv[:ns, ns : ns + npo]
-        for p in range(npo):
-            if prescribed_mask[p]:
-                K[ns + p, :ns] = Kx[ns + p, :ns]
-                K[ns + p, ns:] = Kv[ns + p, ns : ns + npo]
-            else:
-                K[ns + p, :ns] = sa.circuit.port_B[p] if open_mask[p] else 0.0
-                K[ns + p, ns:] = 0.0
-                K[ns + p, ns + p] = sa.circuit.port_Cp[p]
-    return K
+class StaticProblem:
+    """The equations of a static equilibrium of the model ``sa`` at time ``t``: unknowns ``y``, the
+    strains then the port voltages; residual and tangent from one compiled call
+    (:func:`piezowing.system.static_system_into`: analytic tangent, the geometric stiffness of the
+    loads included). With ``ramp`` the steady aerodynamic loads are scaled by the load factor as
+    the external loads are (:func:`at_load_factor`); otherwise they act in full."""
+
+    __slots__ = ("sa", "t", "ramp", "modes", "m", "_ws")
+
+    def __init__(self, sa: SystemArrays, t: float = 0.0, ramp: bool = False):
+        self.sa = sa
+        self.t = float(t)
+        self.ramp = bool(ramp)
+        self.modes = static_port_modes(sa.circuit)
+        self.m = sa.layout.n_strain + sa.layout.n_port
+        self._ws = workspace(sa)
+
+    def evaluate(self, y: np.ndarray, lf: float, aero_scale: float | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """Residual and tangent at ``y`` and load factor ``lf`` (new arrays); ``aero_scale``
+        overrides the scale of the aerodynamic loads."""
+        r = np.empty(self.m)
+        K = np.empty((self.m, self.m))
+        if aero_scale is None:
+            aero_scale = lf if self.ramp else 1.0
+        y = np.ascontiguousarray(y, dtype=float)
+        static_system(y, self.t, float(lf), float(aero_scale), self.modes, self.sa, r, K, self._ws)
+        return r, K
+
+    def residual(self, y: np.ndarray, lf: float) -> np.ndarray:
+        """The residual alone at ``y`` and load factor ``lf`` (a new array)."""
+        r = np.empty(self.m)
+        y = np.ascontiguousarray(y, dtype=float)
+        static_system(y, self.t, float(lf), lf if self.ramp else 1.0, self.modes, self.sa, r, _NO_TANGENT, self._ws)
+        return r
 
 
 def elastic_scaling(sa: SystemArrays) -> np.ndarray:
@@ -163,14 +152,20 @@ def elastic_scaling(sa: SystemArrays) -> np.ndarray:
     its diagonal)."""
     b = sa.beam
     ne = b.lengths.shape[0]
+    Ke = b.lengths[:, None, None] * b.stiffness
+    Ke = 0.5 * (Ke + np.swapaxes(Ke, 1, 2))
+    try:
+        inv_l = np.linalg.inv(np.linalg.cholesky(Ke))
+    except np.linalg.LinAlgError:
+        inv_l = np.empty_like(Ke)
+        for e in range(ne):
+            try:
+                inv_l[e] = np.linalg.inv(np.linalg.cholesky(Ke[e]))
+            except np.linalg.LinAlgError:
+                inv_l[e] = np.diag(1.0 / np.sqrt(np.maximum(np.abs(np.diag(Ke[e])), 1e-300)))
     S = np.zeros((4 * ne, 4 * ne))
     for e in range(ne):
-        Ke = b.lengths[e] * b.stiffness[e]
-        Ke = 0.5 * (Ke + Ke.T)
-        try:
-            S[4 * e : 4 * e + 4, 4 * e : 4 * e + 4] = np.linalg.inv(np.linalg.cholesky(Ke))
-        except np.linalg.LinAlgError:
-            S[4 * e : 4 * e + 4, 4 * e : 4 * e + 4] = np.diag(1.0 / np.sqrt(np.maximum(np.abs(np.diag(Ke)), 1e-300)))
+        S[4 * e : 4 * e + 4, 4 * e : 4 * e + 4] = inv_l[e]
     return S
 
 
@@ -194,6 +189,34 @@ def stiffness_eigenvalues(K_strain: np.ndarray, sa: SystemArrays, scaling: np.nd
         return np.linalg.eigvalsh(0.5 * (A + A.T))
     lam = np.linalg.eigvals(A)
     return lam[np.argsort(lam.real)]
+
+
+def elastic_stiffness(sa: SystemArrays) -> np.ndarray:
+    """``K_el = blockdiag(l_e K_e)``, the elastic stiffness of the strains (symmetrized)."""
+    b = sa.beam
+    ne = b.lengths.shape[0]
+    K = np.zeros((4 * ne, 4 * ne))
+    for e in range(ne):
+        Ke = b.lengths[e] * b.stiffness[e]
+        K[4 * e : 4 * e + 4, 4 * e : 4 * e + 4] = 0.5 * (Ke + Ke.T)
+    return K
+
+
+def is_stable(K_strain: np.ndarray, sa: SystemArrays, K_el: np.ndarray, scaling: np.ndarray | None = None) -> bool:
+    """Whether no eigenvalue of ``K phi = lambda K_el phi`` (:func:`stiffness_eigenvalues`) lies
+    below ``-STABILITY_TOL``. A symmetric ``K`` (conservative loads) is tested by a Cholesky
+    factorization of ``K + STABILITY_TOL K_el``, which exists exactly when that holds (a fraction
+    of the eigenvalues' cost); otherwise the eigenvalues decide."""
+    scale = np.abs(K_strain).max() if K_strain.size else 0.0
+    if K_strain.size == 0:
+        return True
+    if np.abs(K_strain - K_strain.T).max() <= 1e-6 * max(scale, 1e-300):
+        try:
+            np.linalg.cholesky(0.5 * (K_strain + K_strain.T) + STABILITY_TOL * K_el)
+            return True
+        except np.linalg.LinAlgError:
+            return False
+    return bool(stiffness_eigenvalues(K_strain, sa, scaling)[0].real >= -STABILITY_TOL)
 
 
 def instability_note(n_unstable: int, what: str = "equilibrium") -> str:
@@ -270,36 +293,28 @@ def solve_static(
     ``n_unstable``, ``note``).
     """
     lay = sa.layout
-    ns, npo, nrl, n = lay.n_strain, lay.n_port, lay.n_rl, lay.n
+    ns, npo, n = lay.n_strain, lay.n_port, lay.n
     ne = ns // 4
-    open_mask = np.array(
-        [
-            sa.circuit.port_kind[p] != PORT_PRESCRIBED
-            and not np.any(sa.circuit.port_G[p] != 0)
-            and sa.circuit.port_rl[p] < 0
-            for p in range(npo)
-        ],
-        dtype=bool,
-    )
-    prescribed_mask = np.array([sa.circuit.port_kind[p] == PORT_PRESCRIBED for p in range(npo)], dtype=bool)
     m = ns + npo
+    problem = StaticProblem(sa, t)
     y = np.zeros(m) if y0 is None else np.asarray(y0, float).copy()
     if y0 is None:
         y[:ns] = sa.beam.eps0
     scaling = elastic_scaling(sa)
+    K_el = elastic_stiffness(sa)
     ramp = False
     if settings.ramp_aerodynamics and sa.aero.strip_b.shape[0] and sa.aero.rho * sa.aero.U > 0:
         # ramp the aerodynamic loads unless the initial state is unstable under them in full
         with np.errstate(over="ignore", invalid="ignore"):
-            K0 = _static_tangent(y, 1.0, t, sa, open_mask, prescribed_mask, ns, npo, n)
+            K0 = problem.evaluate(y, 1.0)[1]
         ramp = bool(
             np.all(np.isfinite(K0)) and stiffness_eigenvalues(_condensed(K0, ns), sa, scaling)[0].real >= -STABILITY_TOL
         )
-    args = (t, sa, open_mask, prescribed_mask, ns, npo, n, ramp)
+    problem.ramp = ramp
     # reference scale of the residual: the load vector at full load on the initial state
     with np.errstate(over="ignore", invalid="ignore"):
-        r0 = _static_residual(y, 0.0, *args)
-        r1 = _static_residual(y, 1.0, *args)
+        r0 = problem.residual(y, 0.0)
+        r1 = problem.residual(y, 1.0)
         r_ref = max(float(np.linalg.norm(r1 - r0)), float(np.linalg.norm(r1)))
     if not np.isfinite(r_ref):
         bad = int(np.count_nonzero(~np.isfinite(np.r_[r0, r1])))
@@ -314,8 +329,7 @@ def solve_static(
     total_iter = halvings = stab_halvings = steps = 0
     history = []
     prev_stable = True  # the unloaded initial state
-    lam = None  # stiffness eigenvalues of the last accepted state (from its last tangent)
-    K_last = None
+    K_accepted = r_accepted = None  # the last accepted state's condensed tangent and residual
     reason = ""
 
     def partial(res):
@@ -331,7 +345,9 @@ def solve_static(
             K = None
             clipped = 0  # consecutive Newton steps shortened at the zero-length limit
             for it in range(settings.max_iter):
-                r = _static_residual(y_try, target, *args)
+                # the residual and the tangent at the iterate: at convergence the tangent is the
+                # equilibrium's own, whose eigenvalues say whether it is stable
+                r, K = problem.evaluate(y_try, target)
                 res = float(np.linalg.norm(r))
                 if not np.isfinite(res):
                     reason = "the residual is not finite"
@@ -339,7 +355,6 @@ def solve_static(
                 if res <= settings.rtol * r_ref:
                     ok = True
                     break
-                K = _static_tangent(y_try, target, *args)
                 try:
                     dy = np.linalg.solve(K, -r)
                 except np.linalg.LinAlgError:
@@ -352,7 +367,7 @@ def solve_static(
                     size = _step_size(dy, sa, settings)
                     if size > 1.0:
                         t2 = lf + (target - lf) / (1.1 * size)
-                        r2 = _static_residual(y_try, t2, *args)
+                        r2 = problem.residual(y_try, t2)
                         dy2 = np.linalg.solve(K, -r2)
                         if _step_size(dy2, sa, settings) <= 1.0:
                             target, r, dy, dlf = t2, r2, dy2, t2 - lf
@@ -375,30 +390,23 @@ def solve_static(
                         _axial_message(viol[0], viol[1], ne, f"at the equilibrium at load factor {target:.4g}"),
                         partial=partial(res),
                     )
-                lam_try = None
-                if K is not None:
-                    lam_try = stiffness_eigenvalues(_condensed(K, ns), sa, scaling)
-                    if lam_try[0].real < -STABILITY_TOL and steps == 0 and prev_stable:
-                        # is the initial state itself stable (at zero load)? If not (e.g. beyond an
-                        # aerodynamic divergence speed), smaller increments cannot help
-                        lam0 = stiffness_eigenvalues(_condensed(_static_tangent(y, lf, *args), ns), sa, scaling)
-                        prev_stable = bool(lam0[0].real >= -STABILITY_TOL)
-                    if (
-                        lam_try[0].real < -STABILITY_TOL
-                        and prev_stable
-                        and stab_halvings < settings.stability_retries
-                        and target - lf > 1e-6
-                    ):
-                        # this equilibrium is unstable, the previous one was not: retry smaller
-                        stab_halvings += 1
-                        dlf = 0.5 * (target - lf)
-                        continue
-                    prev_stable = bool(lam_try[0].real >= -STABILITY_TOL)
+                Kc = _condensed(K, ns)
+                stable_try = is_stable(Kc, sa, K_el, scaling)
+                if not stable_try and steps == 0 and prev_stable:
+                    # is the initial state itself stable (at zero load)? If not (e.g. beyond an
+                    # aerodynamic divergence speed), smaller increments cannot help
+                    prev_stable = is_stable(_condensed(problem.evaluate(y, lf)[1], ns), sa, K_el, scaling)
+                if not stable_try and prev_stable and stab_halvings < settings.stability_retries and target - lf > 1e-6:
+                    # this equilibrium is unstable, the previous one was not: retry smaller
+                    stab_halvings += 1
+                    dlf = 0.5 * (target - lf)
+                    continue
+                prev_stable = stable_try
                 y = y_try
                 lf = target
                 steps += 1
                 history.append((lf, it, res))
-                lam, K_last = lam_try, K
+                K_accepted, r_accepted = Kc, r
                 dlf = min(dlf * 1.5, 1.0)
             else:
                 halvings += 1
@@ -413,11 +421,10 @@ def solve_static(
                         f"{_aero_note(sa, ramp)}",
                         partial=partial(res),
                     )
-        r = _static_residual(y, 1.0, *args)
-        # stability of the final state: the last Newton tangent (at the iterate before the last,
-        # quadratically close) unless it is missing or the state is near neutral
-        if lam is None or abs(lam[0].real) < 1e-3:
-            lam = stiffness_eigenvalues(_condensed(_static_tangent(y, 1.0, *args), ns), sa, scaling)
+        # the final state's residual and stiffness eigenvalues: those of the last step's
+        # converged iterate (the equilibrium itself)
+        r = r_accepted
+        lam = stiffness_eigenvalues(K_accepted, sa, scaling)
     n_unstable = int(np.count_nonzero(lam.real < -STABILITY_TOL))
     return StaticResult(
         _x_of(y, n, ns),
