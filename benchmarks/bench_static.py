@@ -171,7 +171,7 @@ def flutter(repeats):
     )
 
 
-def seed_mesh(meshes):
+def seed_mesh(meshes, with_flutter=True):
     rows = []
     prev = None
     for ne in meshes:
@@ -181,8 +181,10 @@ def seed_mesh(meshes):
         case = pw.load_case(d)
         t_m, ds = best(lambda case=case: pw.run(case), 2)
         f = np.asarray(ds["frequency"].values[:4], float)
-        t_f, dsf = best(lambda ne=ne: pw.run(flutter_case(ne)), 1)
-        uf = float(dsf.attrs["flutter_speed_m_s"])
+        t_f, uf = np.nan, np.nan
+        if with_flutter:
+            t_f, dsf = best(lambda ne=ne: pw.run(flutter_case(ne)), 1)
+            uf = float(dsf.attrs["flutter_speed_m_s"])
         row = dict(n_elements=ne, modal_ms=1e3 * t_m, frequencies_hz=f.tolist(), flutter_s=t_f, flutter_speed_m_s=uf)
         if prev is not None:
             row["richardson_frequencies_hz"] = ((4 * f - prev[0]) / 3).tolist()
@@ -207,7 +209,7 @@ def main():
             ),
             seed_wing=seed_static(reps),
             flutter=flutter(1 if args.quick else 3),
-            mesh=seed_mesh([5, 10] if args.quick else [5, 10, 20, 40]),
+            mesh=seed_mesh([5, 10] if args.quick else [5, 10, 20, 40], with_flutter=not args.quick),
         )
     print("Mattiasson cantilever, rtol 1e-10 (best of %d)" % reps)
     print(" PL2/EI  ne  iters  ms     tip err   Richardson err  estimate   scipy ms")

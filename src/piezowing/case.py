@@ -8,6 +8,7 @@ forbids unknown keys, so a typo is an error naming the field, never a silently i
 from __future__ import annotations
 
 import difflib
+import json
 import math
 import re
 import types
@@ -2254,6 +2255,21 @@ def load_case(source: str | Path | dict) -> Case:
     return case_from_dict(data)
 
 
+#: YAML text of recently written cases, by their JSON text (a sweep writes the same case, or a
+#: few, over and over; the YAML representer costs ~1 ms a case)
+_YAML_TEXT: dict = {}
+
+
 def case_to_yaml(case: Case) -> str:
     """The case as YAML text, every field in the schema's order (a result's ``case_yaml`` attribute)."""
-    return yaml.safe_dump(case.model_dump(mode="json"), sort_keys=False)
+    data = case.model_dump(mode="json")
+    key = json.dumps(data)
+    text = _YAML_TEXT.get(key)
+    if text is None:
+        # libyaml's emitter where PyYAML has it (the same text, a few times faster)
+        dumper = getattr(yaml, "CSafeDumper", yaml.SafeDumper)
+        text = yaml.dump(data, Dumper=dumper, sort_keys=False)
+        if len(_YAML_TEXT) >= 16:
+            _YAML_TEXT.clear()
+        _YAML_TEXT[key] = text
+    return text

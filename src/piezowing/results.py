@@ -15,7 +15,7 @@ from .build import unique_nodes
 from .kernels import evaluation_workspace, forward_into as _forward_into
 from .output import write_atomic
 from .piezo.circuits import PORT_CIRCUIT, PORT_PRESCRIBED
-from .strains import add_strain_variables
+from .strains import add_strain_variables, limit_report, strain_variables
 
 COMPONENTS = ["eps_x", "kappa_x", "kappa_y", "kappa_z"]
 _LOADS_ATTRS = {
@@ -85,6 +85,10 @@ def _node_s(model, idx):
     return xr.DataArray(model.node_s_m[idx], dims="node", attrs={"units": "m", "long_name": "arc length of node"})
 
 
+def _node_s_variable(model, idx):
+    return ("node",), model.node_s_m[idx], {"units": "m", "long_name": "arc length of node"}
+
+
 #: where positions and velocities are resolved (attrs ``frame`` of the variables that carry them)
 ROOT_FRAME = (
     "root frame B: fixed to the clamped root (origin at the root, x along the undeformed reference "
@@ -98,22 +102,30 @@ def _frame_attrs(units: str) -> dict:
     return {"units": units, "frame": "B", "frame_note": ROOT_FRAME}
 
 
-def _port_vars(ds: xr.Dataset, model) -> None:
-    """Each port's capacitance C_p (F) and coupling vector B (C for eps_x, C m for curvatures)."""
+def port_variables(model) -> dict:
+    """Each port's capacitance C_p (F) and coupling vector B (C for eps_x, C m for curvatures), as
+    data variables (``{name: (dims, values, attrs)}``)."""
     c = model.arrays.circuit
-    ds["port_capacitance"] = (
-        ("port",),
-        np.asarray(c.port_Cp, float).copy(),
-        {"units": "F", "long_name": "capacitance C_p of the port's harvester(s)"},
-    )
-    ds["port_coupling"] = (
-        ("port", "element", "component"),
-        np.asarray(c.port_B, float).reshape(model.n_ports, model.n_elements, 4),
-        {
-            "units": "C (eps_x), C m (curvatures)",
-            "long_name": "electromechanical coupling vector B: charge per unit strain",
-        },
-    )
+    return {
+        "port_capacitance": (
+            ("port",),
+            np.asarray(c.port_Cp, float).copy(),
+            {"units": "F", "long_name": "capacitance C_p of the port's harvester(s)"},
+        ),
+        "port_coupling": (
+            ("port", "element", "component"),
+            np.asarray(c.port_B, float).reshape(model.n_ports, model.n_elements, 4),
+            {
+                "units": "C (eps_x), C m (curvatures)",
+                "long_name": "electromechanical coupling vector B: charge per unit strain",
+            },
+        ),
+    }
+
+
+def _port_vars(ds: xr.Dataset, model) -> None:
+    """Add :func:`port_variables` to ``ds``."""
+    ds.update(port_variables(model))
 
 
 def static_dataset(case, model, x, v, info: dict) -> xr.Dataset:
@@ -122,16 +134,22 @@ def static_dataset(case, model, x, v, info: dict) -> xr.Dataset:
     ns = model.n_strain
     coords, idx = _coords(model)
     pos, _, frames = _node_history(x[None, :], v[None, :], ns, sa.beam.lengths, sa.beam.joints, sa.beam.h_root, idx)
-    ds = xr.Dataset(coords=coords)
-    ds["node_s"] = _node_s(model, idx)
-    ds["node_position"] = (("node", "xyz"), pos[0], _frame_attrs("m"))
-    ds["node_frame"] = (("node", "axis", "xyz"), frames[0], {**_frame_attrs("1"), "long_name": "rows w_x, w_y, w_z"})
-    ds["tip_position"] = (("xyz",), pos[0, -1], _frame_attrs("m"))
-    ds["strain"] = (("element", "component"), x[:ns].reshape(-1, 4), {"units": STRAIN_UNITS})
-    ds["section_loads"] = (("element", "component"), section_resultants(x[:ns], v[:ns], sa.beam), _LOADS_ATTRS)
-    ds["voltage"] = (("port",), v[model.layout.port], {"units": "V"})
-    _port_vars(ds, model)
-    add_strain_variables(ds, case, model, x, v)
+    strain_coords, strain_vars = strain_variables(case, model, x, v)
+    # the variables gathered and the dataset made once (each assignment would align and merge anew)
+    data = {
+        "node_s": _node_s_variable(model, idx),
+        "node_position": (("node", "xyz"), pos[0], _frame_attrs("m")),
+        "node_frame": (("node", "axis", "xyz"), frames[0], {**_frame_attrs("1"), "long_name": "rows w_x, w_y, w_z"}),
+        "tip_position": (("xyz",), pos[0, -1], _frame_attrs("m")),
+        "strain": (("element", "component"), x[:ns].reshape(-1, 4), {"units": STRAIN_UNITS}),
+        "section_loads": (("element", "component"), section_resultants(x[:ns], v[:ns], sa.beam), _LOADS_ATTRS),
+        "voltage": (("port",), v[model.layout.port], {"units": "V"}),
+        **port_variables(model),
+        **strain_vars,
+    }
+    ds = xr.Dataset(data, coords={**coords, **strain_coords})
+    if case.limits is not None:
+        ds.attrs.update(limit_report(ds, case.limits))
     ds.attrs.update(_common_attrs(case, {"analysis": "static", **{k: json.dumps(val) for k, val in info.items()}}))
     return ds
 
@@ -209,50 +227,55 @@ def modal_dataset(case, model, res, info: dict) -> xr.Dataset:
 
     coords, idx = _coords(model)
     nm = res.frequency_hz.size
-    ds = xr.Dataset(coords={**coords, "mode": np.arange(nm)})
-    ds = ds.assign_coords(mode_number=("mode", np.arange(1, nm + 1), {"long_name": "mode number, from 1"}))
-    ds["node_s"] = _node_s(model, idx)
-    ds["frequency"] = (("mode",), res.frequency_hz, {"units": "Hz"})
-    ds["omega"] = (("mode",), res.omega_rad_s, {"units": "rad/s"})
-    ds["mode_shape"] = (
-        ("mode", "node", "xyz"),
-        res.node_shapes[:, idx, :],
-        {"units": "m (mass-normalized: modal mass 1 kg m^2 in strain coordinates)"},
-    )
-    ds["strain_shape"] = (
-        ("mode", "element", "component"),
-        res.strain_shapes.reshape(nm, -1, 4),
-        {"units": STRAIN_UNITS},
-    )
     frac = (
         res.energy_fraction if res.energy_fraction is not None else energy_fractions(res.strain_shapes, res.stiffness)
     )
-    ds["energy_fraction"] = (
-        ("mode", "component"),
-        frac,
-        {
-            "units": "1",
-            "long_name": "fraction of the mode's strain energy in each strain component (phi_c^T K_cc phi_c)",
-        },
-    )
-    ds["mode_label"] = (
-        ("mode",),
-        np.array(list(res.labels) if res.labels else list(mode_labels(frac)), dtype=str),
-        {
-            "long_name": "component with the largest strain-energy fraction: eps_x extension, kappa_x "
-            "torsion, kappa_y flat bending, kappa_z chordwise bending"
-        },
-    )
     sa = model.arrays
-    ds["coupling_k2"] = (
-        ("mode",),
-        coupling_k2(res, sa.circuit.port_B, sa.circuit.port_Cp, info.get("circuit", "short")),
-        {
-            "units": "1",
-            "long_name": "electromechanical coupling coefficient k^2 = (omega_oc^2 - omega_sc^2) / omega_sc^2",
-        },
-    )
-    _port_vars(ds, model)
+    data = {
+        "node_s": _node_s_variable(model, idx),
+        "frequency": (("mode",), res.frequency_hz, {"units": "Hz"}),
+        "omega": (("mode",), res.omega_rad_s, {"units": "rad/s"}),
+        "mode_shape": (
+            ("mode", "node", "xyz"),
+            res.node_shapes[:, idx, :],
+            {"units": "m (mass-normalized: modal mass 1 kg m^2 in strain coordinates)"},
+        ),
+        "strain_shape": (
+            ("mode", "element", "component"),
+            res.strain_shapes.reshape(nm, -1, 4),
+            {"units": STRAIN_UNITS},
+        ),
+        "energy_fraction": (
+            ("mode", "component"),
+            frac,
+            {
+                "units": "1",
+                "long_name": "fraction of the mode's strain energy in each strain component (phi_c^T K_cc phi_c)",
+            },
+        ),
+        "mode_label": (
+            ("mode",),
+            np.array(list(res.labels) if res.labels else list(mode_labels(frac)), dtype=str),
+            {
+                "long_name": "component with the largest strain-energy fraction: eps_x extension, kappa_x "
+                "torsion, kappa_y flat bending, kappa_z chordwise bending"
+            },
+        ),
+        "coupling_k2": (
+            ("mode",),
+            coupling_k2(res, sa.circuit.port_B, sa.circuit.port_Cp, info.get("circuit", "short")),
+            {
+                "units": "1",
+                "long_name": "electromechanical coupling coefficient k^2 = (omega_oc^2 - omega_sc^2) / omega_sc^2",
+            },
+        ),
+        **port_variables(model),
+    }
+    mode_coords = {
+        "mode": np.arange(nm),
+        "mode_number": ("mode", np.arange(1, nm + 1), {"long_name": "mode number, from 1"}),
+    }
+    ds = xr.Dataset(data, coords={**coords, **mode_coords})
     ds.attrs.update(_common_attrs(case, {"analysis": "modal", **{k: json.dumps(val) for k, val in info.items()}}))
     return ds
 

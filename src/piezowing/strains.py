@@ -187,10 +187,9 @@ _ATTRS = {
 }
 
 
-def add_strain_variables(ds: xr.Dataset, case, model, x: np.ndarray, v: np.ndarray) -> None:
-    """Add the fibre strains and piezo fields of the states ``x``, ``v`` ((n,) static or (nt, n)
-    dynamic) to ``ds``, and the limit report of ``case.limits`` to its attributes
-    (:func:`limit_report`)."""
+def strain_variables(case, model, x: np.ndarray, v: np.ndarray) -> tuple[dict, dict]:
+    """The fibre strains and piezo fields of the states ``x``, ``v`` ((n,) static or (nt, n)
+    dynamic): ``(coordinates, data variables)``, each ``{name: (dims, values, attrs)}``."""
     geo = fibre_geometry(case, model)
     ns = model.n_strain
     x = np.asarray(x, float)
@@ -198,14 +197,26 @@ def add_strain_variables(ds: xr.Dataset, case, model, x: np.ndarray, v: np.ndarr
     eps = (x[..., :ns] - model.arrays.beam.eps0).reshape(*x.shape[:-1], -1, 4)
     vals = strain_field_values(geo, eps, v[..., model.layout.port])
     lead = ("time",) if x.ndim == 2 else ()
-    ds.coords["piezo_layer"] = (
-        "piezo_layer",
-        np.array(geo.layer_names, dtype=str),
-        {"long_name": "piezo layer: harvester.layers[index] of the case"},
-    )
+    coords = {
+        "piezo_layer": (
+            "piezo_layer",
+            np.array(geo.layer_names, dtype=str),
+            {"long_name": "piezo layer: harvester.layers[index] of the case"},
+        )
+    }
+    data = {}
     for name, val in vals.items():
         dims = lead + (("element", "piezo_layer") if name.startswith("piezo") else ("element",))
-        ds[name] = (dims, val, _ATTRS[name])
+        data[name] = (dims, val, _ATTRS[name])
+    return coords, data
+
+
+def add_strain_variables(ds: xr.Dataset, case, model, x: np.ndarray, v: np.ndarray) -> None:
+    """Add :func:`strain_variables` to ``ds``, and the limit report of ``case.limits`` to its
+    attributes (:func:`limit_report`)."""
+    coords, data = strain_variables(case, model, x, v)
+    ds.coords.update(coords)
+    ds.update(data)
     if case.limits is not None:
         ds.attrs.update(limit_report(ds, case.limits))
 
