@@ -266,6 +266,7 @@ def _checker(arg_types):
         else:  # pragma: no cover - no other argument types are exported
             raise TypeError(f"no check for argument type {t}")
     seen: dict = {}
+    typed: dict = {}  # structure fingerprint (_fingerprint) -> whether it has the exported type
 
     def _array(x, dt, nd):
         return type(x) is np.ndarray and x.dtype == dt and x.ndim == nd and x.flags.c_contiguous and x.flags.writeable
@@ -293,15 +294,21 @@ def _checker(arg_types):
                 for xe, (dt, nd) in zip(x, c[1]):
                     if not _array(xe, dt, nd):
                         return False
-            else:  # the model's arrays: typed once per object
+            else:  # the model's arrays: typed once per object, and once per structure
                 hit = seen.get(id(x))
                 if hit is None or hit[0] is not x:
-                    import numba
+                    fp = _fingerprint(x)
+                    ok = typed.get(fp)
+                    if ok is None:
+                        import numba
 
-                    try:
-                        ok = numba.typeof(x) == c[1]
-                    except Exception:  # noqa: BLE001 - untypeable: not the exported type
-                        ok = False
+                        try:
+                            ok = numba.typeof(x) == c[1]
+                        except Exception:  # noqa: BLE001 - untypeable: not the exported type
+                            ok = False
+                        if len(typed) > 64:
+                            typed.clear()
+                        typed[fp] = ok
                     if len(seen) > 64:
                         seen.clear()
                     hit = seen[id(x)] = (x, ok)
@@ -310,6 +317,19 @@ def _checker(arg_types):
         return True
 
     return check
+
+
+def _fingerprint(x):
+    """What Numba's type of ``x`` depends on, for nested (named) tuples of arrays and scalars: the
+    tuple types, and each array's dtype, rank, layout flags, writeability and alignment. Two
+    models of one structure (a sweep's speeds) share it, so the exported type is checked once
+    for them (``numba.typeof`` of a model costs ~0.7 ms)."""
+    if type(x) is np.ndarray:
+        f = x.flags
+        return (x.dtype.str, x.ndim, f.c_contiguous, f.f_contiguous, f.writeable, f.aligned)
+    if isinstance(x, tuple):
+        return (type(x), tuple(_fingerprint(e) for e in x))
+    return type(x)
 
 
 class Entry:
