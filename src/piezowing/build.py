@@ -506,6 +506,9 @@ def _build_model(case: Case) -> Model:
             sig = to_signal(c.voltage_V)
             for p in ports:
                 mb.prescribe_voltage(p, sig)
+        elif c.kind == "rate_feedback":
+            for p in ports:
+                mb.rate_feedback(p, c.gain_ohm, float("inf") if c.saturation_V is None else c.saturation_V)
     # harvesters not connected to any circuit are open-circuited (they still stiffen the beam)
     for n, (B, C, _) in instances.items():
         if n not in connected:

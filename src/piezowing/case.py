@@ -782,17 +782,29 @@ class Circuit(_Strict):
     """What the harvesters drive.
 
     kind: ``resistor`` (resistance_ohm), ``short``, ``open``, ``rl_shunt`` (resistance_ohm and
-    inductance_H in series, across each harvester), ``voltage`` (prescribed voltage_V(t), actuation).
+    inductance_H in series, across each harvester), ``voltage`` (prescribed voltage_V(t), actuation),
+    ``rate_feedback`` (active damping: an amplifier drives each harvester with
+    ``-gain_ohm x`` its own current ``B . epsdot``, saturated smoothly at ``saturation_V``; the
+    energy it spends is the sources' work of the results).
     wiring: ``individual`` (one circuit per harvester), ``series`` or ``parallel`` (all listed
     harvesters into one load).
     """
 
-    kind: Literal["resistor", "short", "open", "rl_shunt", "voltage"]
+    kind: Literal["resistor", "short", "open", "rl_shunt", "voltage", "rate_feedback"]
     harvesters: Union[Literal["all"], list[str]] = "all"
     wiring: Literal["individual", "series", "parallel"] = "individual"
     resistance_ohm: float | None = Field(None, gt=0, allow_inf_nan=False)
     inductance_H: float | None = Field(None, gt=0, allow_inf_nan=False)
     voltage_V: TimeFunction | None = None
+    gain_ohm: float | None = Field(
+        None,
+        gt=0,
+        allow_inf_nan=False,
+        description="rate_feedback: volts applied per ampere of the harvester's current B . epsdot (Ohm)",
+    )
+    saturation_V: float | None = Field(
+        None, gt=0, allow_inf_nan=False, description="rate_feedback: the amplifier's voltage limit (V; none: linear)"
+    )
 
     @model_validator(mode="after")
     def _fields(self):
@@ -802,6 +814,12 @@ class Circuit(_Strict):
             raise ValueError("inductance_H: an rl_shunt circuit needs inductance_H")
         if self.kind == "voltage" and self.voltage_V is None:
             raise ValueError("voltage_V: a voltage circuit needs voltage_V")
+        if self.kind == "rate_feedback" and self.gain_ohm is None:
+            raise ValueError("gain_ohm: a rate_feedback circuit needs gain_ohm (volts per ampere of current)")
+        if self.kind != "rate_feedback" and (self.gain_ohm is not None or self.saturation_V is not None):
+            raise ValueError(f"gain_ohm, saturation_V: only for rate_feedback circuits, not {self.kind}")
+        if self.kind == "rate_feedback" and self.wiring == "series":
+            raise ValueError("wiring: rate feedback drives each harvester or a parallel group, not a series string")
         if self.kind == "rl_shunt" and self.wiring != "individual":
             raise ValueError("wiring: rl_shunt circuits are per harvester: wiring must be 'individual'")
         if self.kind == "voltage" and self.wiring == "series":

@@ -29,6 +29,8 @@ class Port:
     kind: int = PORT_NETWORK
     signal: int = -1
     harvesters: tuple = ()
+    feedback_gain_ohm: float = 0.0
+    feedback_saturation_V: float = float("inf")
 
 
 @dataclass(frozen=True)
@@ -219,6 +221,17 @@ class ModelBuilder:
     def short(self, port: int) -> None:
         self.prescribe_voltage(port, Constant(0.0))
 
+    def rate_feedback(self, port: int, gain_ohm: float, saturation_V: float = float("inf")) -> None:
+        """Drive ``port`` by an amplifier fed back from the port's own current: ``v = -g B . epsdot``
+        (collocated rate feedback, :func:`piezowing.piezo.circuits.feedback_voltage`)."""
+        if not (gain_ohm > 0 and np.isfinite(gain_ohm)):
+            raise ValueError(f"rate feedback: the gain must be positive and finite, got {gain_ohm!r} Ohm")
+        if not saturation_V > 0:
+            raise ValueError(f"rate feedback: the saturation voltage must be positive, got {saturation_V!r} V")
+        self.prescribe_voltage(port, Constant(0.0))
+        self.ports[port].feedback_gain_ohm = float(gain_ohm)
+        self.ports[port].feedback_saturation_V = float(saturation_V)
+
     def add_network(self, name: str, nodes, elements) -> None:
         """A circuit network: named ``nodes`` (ground, named ``ground``, is implicit) and its
         :class:`NetElement` list. Checked here (a ``ValueError`` naming the element or node): known
@@ -383,6 +396,8 @@ class ModelBuilder:
             port_kind=i64([p.kind for p in self.ports]),
             port_sig=i64([p.signal for p in self.ports]),
             port_rl=port_rl,
+            port_fb_gain=np.asarray([p.feedback_gain_ohm for p in self.ports], float),
+            port_fb_vmax=np.asarray([p.feedback_saturation_V for p in self.ports], float),
             rl_R=np.asarray([r[1] for r in self.rl], float),
             rl_L=np.asarray([r[2] for r in self.rl], float),
             rl_port=i64([r[0] for r in self.rl]),

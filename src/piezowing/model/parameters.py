@@ -71,6 +71,9 @@ class CircuitParams(NamedTuple):
     port_kind: np.ndarray  # (np,) int PORT_NETWORK or PORT_PRESCRIBED
     port_sig: np.ndarray  # (np,) int prescribed-voltage signal
     port_rl: np.ndarray  # (np,) int index of the port's R-L branch, or -1
+    # rate feedback on a prescribed port (:func:`piezowing.piezo.circuits.feedback_voltage`)
+    port_fb_gain: np.ndarray  # (np,) gain, Ohm: volts per ampere of the port's current B_p . epsdot (0: none)
+    port_fb_vmax: np.ndarray  # (np,) saturation, V (inf: none)
     rl_R: np.ndarray  # (nrl,) resistance, Ohm
     rl_L: np.ndarray  # (nrl,) inductance, H
     rl_port: np.ndarray  # (nrl,) int port of each branch

@@ -6,7 +6,9 @@ capacitance ``C_p``; its coordinate is the flux linkage, whose rate is the port 
 
 * strains:  ``- sum_p B_p v_p``  (the converse piezoelectric effect, :func:`coupling_add`)
 * port (network):  ``B_p . epsdot + C_p vdot_p + sum_q G_pq v_q + i_rl(p)``  (charge balance)
-* port (prescribed voltage):  ``(C_p / tau) (v_p - lf u_p(t))``, ``tau`` = :data:`TAU_PRESCRIBED_S`
+* port (prescribed voltage):  ``(C_p / tau) (v_p - lf u_p(t) - v_fb,p)``, ``tau`` = :data:`TAU_PRESCRIBED_S`,
+  with the rate feedback ``v_fb,p`` of an actively driven port (:func:`feedback_voltage`; zero
+  without)
 * R-L branch ``k`` on port ``p``:  ``L_k di_k/dt + R_k i_k - v_p``
 * port in a circuit network: the network's row (:mod:`piezowing.piezo.network`)
 
@@ -14,6 +16,8 @@ The resistive network ``G`` holds loads across single ports and across ports wir
 """
 
 from __future__ import annotations
+
+import math
 
 import numpy as np
 
@@ -97,6 +101,28 @@ def coupling_add(circuit, layout, v, r):
 
 
 @njit(cache=True, no_cpython_wrapper=True, no_cfunc_wrapper=True)
+def feedback_voltage(p, v, circuit, ns):
+    """The rate feedback of port ``p``: an amplifier drives it with ``-g i_p`` (``g`` =
+    ``port_fb_gain``, Ohm), ``i_p = B_p . epsdot`` the port's own current at zero voltage (what a
+    charge amplifier across the harvester measures: collocated feedback of the strain rate under
+    it), saturated smoothly at ``V_max`` = ``port_fb_vmax``: ``V_max tanh(-g i_p / V_max)``. The
+    force on the strains ``B_p v_p = -g B_p (B_p . epsdot)`` opposes the motion: it damps. Zero for
+    a port without feedback."""
+    g = circuit.port_fb_gain[p]
+    if g == 0.0:
+        return 0.0
+    i_p = 0.0
+    Bp = circuit.port_B[p]
+    for i in range(ns):
+        i_p += Bp[i] * v[i]
+    u = -g * i_p
+    vmax = circuit.port_fb_vmax[p]
+    if math.isfinite(vmax):
+        u = vmax * math.tanh(u / vmax)
+    return u
+
+
+@njit(cache=True, no_cpython_wrapper=True, no_cfunc_wrapper=True)
 def circuit_rows_into(t, lf, v, a, circuit, signals, layout, r):
     """The port and R-L rows of the residual into ``r`` (the whole state's residual vector)."""
     ns = layout.n_strain
@@ -106,7 +132,7 @@ def circuit_rows_into(t, lf, v, a, circuit, signals, layout, r):
     for p in range(npo):
         vp = v[p0 + p]
         if circuit.port_kind[p] == PORT_PRESCRIBED:
-            u = lf * signal(circuit.port_sig[p], t, signals)
+            u = lf * signal(circuit.port_sig[p], t, signals) + feedback_voltage(p, v, circuit, ns)
             r[p0 + p] = circuit.port_Cp[p] / TAU_PRESCRIBED_S * (vp - u)
         elif circuit.port_kind[p] == PORT_NETWORK:
             Bp = circuit.port_B[p]

@@ -126,13 +126,21 @@ def _newton_arrays(sa: SystemArrays, newton: NewtonSettings):
 
 
 def _initial_state(sa: SystemArrays, x0, v0, t0_s: float):
-    """Copies of the initial coordinates and rates, prescribed port voltages set to their signal."""
+    """Copies of the initial coordinates and rates, prescribed port voltages set to their signal
+    (and their rate feedback at the initial strain rates)."""
     lay = sa.layout
     x = lay.check("x0", x0)
     v = lay.check("v0", v0)
+    c = sa.circuit
     for p in range(lay.n_port):
-        if sa.circuit.port_kind[p] == PORT_PRESCRIBED:
-            v[lay.port_start + p] = signal(int(sa.circuit.port_sig[p]), float(t0_s), sa.signals)
+        if c.port_kind[p] == PORT_PRESCRIBED:
+            u = signal(int(c.port_sig[p]), float(t0_s), sa.signals)
+            g = float(c.port_fb_gain[p])
+            if g != 0.0:
+                fb = -g * float(c.port_B[p] @ v[: lay.n_strain])
+                vmax = float(c.port_fb_vmax[p])
+                u += vmax * np.tanh(fb / vmax) if np.isfinite(vmax) else fb
+            v[lay.port_start + p] = u
     return x, v
 
 
