@@ -32,7 +32,7 @@ from .beam.forces import damped_accelerations_into, elastic_damping_add, has_mas
 from .beam.hessian import nodal_work_hessian_add
 from .beam.kinematics import adjoint_into, forward, forward_scratch_into, inertial_forces_into, point_inertia_add
 from .beam.mass import fill_across_elements, strain_mass_twists_into
-from .loads.external import depend_on_configuration, external_forces_into
+from .loads.external import configuration_nodes_into, depend_on_configuration, external_forces_into
 from .model.parameters import SystemArrays
 from .piezo.circuits import (
     circuit_rows_into,
@@ -660,7 +660,16 @@ def _load_stiffness_add(t, lf, aero_scale, sa, J, ws, K):
             for j in range(3):
                 big = max(big, abs(H[q, i, j]))
     h = 1.0e-6 * big
+    # the element-local nodes whose H some load depends on (the others' columns are zero)
+    need = np.zeros(3, dtype=np.bool_)
+    configuration_nodes_into(sa.loads, need)
+    if sa.layout.n_inflow > 0 and aero_scale != 0.0:
+        # a strip's lift acts at its mid node, its moment at all three (through their frames)
+        for k in range(3):
+            need[k] = True
     for k in range(3):
+        if not need[k]:
+            continue
         for i in range(4):
             for j in range(3):
                 col = 12 * k + 3 * i + j

@@ -141,3 +141,19 @@ def depend_on_configuration(loads):
             if loads.dl_vec[i, k] != 0.0:
                 return True
     return False
+
+
+@njit(cache=True, no_cpython_wrapper=True, no_cfunc_wrapper=True)
+def configuration_nodes_into(loads, need):
+    """Mark in ``need`` (3 booleans) the element-local nodes (0 start, 1 mid, 2 end) whose ``H``
+    some external force depends on (:func:`depend_on_configuration`): a point load's own node,
+    every node of a distributed load's element."""
+    for i in range(loads.pl_node.shape[0]):
+        moment = loads.pl_vec[i, 3] != 0.0 or loads.pl_vec[i, 4] != 0.0 or loads.pl_vec[i, 5] != 0.0
+        if loads.pl_follower[i] != 0 or moment:
+            need[loads.pl_node[i] % 3] = True
+    for i in range(loads.dl_elem.shape[0]):
+        moment = loads.dl_vec[i, 3] != 0.0 or loads.dl_vec[i, 4] != 0.0 or loads.dl_vec[i, 5] != 0.0
+        if loads.dl_follower[i] != 0 or moment:
+            for k in range(3):
+                need[k] = True

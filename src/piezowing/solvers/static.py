@@ -117,7 +117,7 @@ class StaticProblem:
     loads included). With ``ramp`` the steady aerodynamic loads are scaled by the load factor as
     the external loads are (:func:`at_load_factor`); otherwise they act in full."""
 
-    __slots__ = ("sa", "t", "ramp", "modes", "m", "_ws")
+    __slots__ = ("sa", "t", "ramp", "modes", "m", "_ws", "_last")
 
     def __init__(self, sa: SystemArrays, t: float = 0.0, ramp: bool = False):
         self.sa = sa
@@ -126,23 +126,33 @@ class StaticProblem:
         self.modes = static_port_modes(sa.circuit)
         self.m = sa.layout.n_strain + sa.layout.n_port
         self._ws = workspace(sa)
+        self._last = None  # (arguments, residual, tangent) of the last evaluation
 
     def evaluate(self, y: np.ndarray, lf: float, aero_scale: float | None = None) -> tuple[np.ndarray, np.ndarray]:
         """Residual and tangent at ``y`` and load factor ``lf`` (new arrays); ``aero_scale``
-        overrides the scale of the aerodynamic loads."""
-        r = np.empty(self.m)
-        K = np.empty((self.m, self.m))
+        overrides the scale of the aerodynamic loads. The same arguments twice in a row (the
+        solver's check of the initial state, then its first iteration) are evaluated once."""
         if aero_scale is None:
             aero_scale = lf if self.ramp else 1.0
         y = np.ascontiguousarray(y, dtype=float)
+        key = (y.tobytes(), float(lf), float(aero_scale), self.modes.tobytes())
+        if self._last is not None and self._last[0] == key:
+            return self._last[1].copy(), self._last[2].copy()
+        r = np.empty(self.m)
+        K = np.empty((self.m, self.m))
         static_system(y, self.t, float(lf), float(aero_scale), self.modes, self.sa, r, K, self._ws)
+        self._last = (key, r.copy(), K.copy())
         return r, K
 
     def residual(self, y: np.ndarray, lf: float) -> np.ndarray:
         """The residual alone at ``y`` and load factor ``lf`` (a new array)."""
-        r = np.empty(self.m)
         y = np.ascontiguousarray(y, dtype=float)
-        static_system(y, self.t, float(lf), lf if self.ramp else 1.0, self.modes, self.sa, r, _NO_TANGENT, self._ws)
+        aero_scale = lf if self.ramp else 1.0
+        last = self._last
+        if last is not None and last[0] == (y.tobytes(), float(lf), float(aero_scale), self.modes.tobytes()):
+            return last[1].copy()
+        r = np.empty(self.m)
+        static_system(y, self.t, float(lf), float(aero_scale), self.modes, self.sa, r, _NO_TANGENT, self._ws)
         return r
 
 
