@@ -66,6 +66,43 @@ def eigen(sa: SystemArrays, x_eq, v_eq=None, t: float = 0.0, max_abs: float = 1e
     return Eigen(lam[order], vec[:, order])
 
 
+def _reduced(sa: SystemArrays, x_eq, v_eq=None, t: float = 0.0):
+    """The first-order problem of :func:`eigenvalues`: ``(A, None)`` for the standard problem
+    ``A z = lambda z`` (prescribed-voltage ports dropped, ``M^-1`` applied), ``(A, E)`` for the
+    pencil when another row has no inertia or ``M`` is singular. The first ``n_strain``
+    components of ``z`` are the strain displacements in both."""
+    lay = sa.layout
+    ns = lay.n_strain
+    M, C, K = linearize(sa, x_eq, v_eq, t)
+    n = M.shape[0]
+    no_mass = np.abs(M).max(axis=1) == 0
+    C_off = C - np.diag(np.diag(C))
+    fixed = no_mass & (np.abs(C_off).max(axis=1) == 0) & (np.abs(K).max(axis=1) == 0) & (np.diag(C) != 0)
+    keep = np.flatnonzero(~fixed)
+    if not no_mass[keep].any():
+        Mk, Ck, Kk = M[np.ix_(keep, keep)], C[np.ix_(keep, keep)], K[np.ix_(keep, np.arange(ns))]
+        try:
+            with single_thread_blas():
+                MK = sla.lu_solve(sla.lu_factor(Mk, check_finite=False), np.hstack([Kk, Ck]), check_finite=False)
+        except (np.linalg.LinAlgError, ValueError):
+            MK = None
+        if MK is not None and np.all(np.isfinite(MK)):
+            m = ns + keep.size
+            A = np.zeros((m, m))
+            A[:ns, ns : 2 * ns] = np.eye(ns)
+            A[ns:, :] = -MK
+            return A, None
+    m = ns + n
+    E = np.zeros((m, m))
+    A = np.zeros((m, m))
+    E[:ns, :ns] = np.eye(ns)
+    E[ns:, ns:] = M
+    A[:ns, ns : 2 * ns] = np.eye(ns)
+    A[ns:, :ns] = -K[:, :ns]
+    A[ns:, ns:] = -C
+    return A, E
+
+
 def eigenvalues(sa: SystemArrays, x_eq, v_eq=None, t: float = 0.0, max_abs: float = 1e7) -> np.ndarray:
     """The finite eigenvalues of :func:`eigen` (|lambda| < max_abs, sorted by decreasing real
     part) without the eigenvectors, at a third of the cost.
@@ -75,40 +112,38 @@ def eigenvalues(sa: SystemArrays, x_eq, v_eq=None, t: float = 0.0, max_abs: floa
     the pencil's infinite one). The rest is reduced to the standard problem
     ``[0 [I 0]; -M^-1 K[:, strain] -M^-1 C]``; if another row has no inertia, or ``M`` is
     singular, the pencil's generalized eigenvalues are taken instead."""
-    lay = sa.layout
-    ns = lay.n_strain
-    M, C, K = linearize(sa, x_eq, v_eq, t)
-    n = M.shape[0]
-    no_mass = np.abs(M).max(axis=1) == 0
-    C_off = C - np.diag(np.diag(C))
-    fixed = no_mass & (np.abs(C_off).max(axis=1) == 0) & (np.abs(K).max(axis=1) == 0) & (np.diag(C) != 0)
-    keep = np.flatnonzero(~fixed)
+    A, E = _reduced(sa, x_eq, v_eq, t)
     with single_thread_blas():
-        if not no_mass[keep].any():
-            Mk, Ck, Kk = M[np.ix_(keep, keep)], C[np.ix_(keep, keep)], K[np.ix_(keep, np.arange(ns))]
-            try:
-                MK = sla.lu_solve(sla.lu_factor(Mk, check_finite=False), np.hstack([Kk, Ck]), check_finite=False)
-            except (np.linalg.LinAlgError, ValueError):
-                MK = None
-            if MK is not None and np.all(np.isfinite(MK)):
-                m = ns + keep.size
-                A = np.zeros((m, m))
-                A[:ns, ns : 2 * ns] = np.eye(ns)
-                A[ns:, :] = -MK
-                lam = sla.eigvals(A, check_finite=False)
-                lam = lam[np.isfinite(lam) & (np.abs(lam) < max_abs)]
-                return lam[np.argsort(-lam.real)]
-        m = ns + n
-        E = np.zeros((m, m))
-        A = np.zeros((m, m))
-        E[:ns, :ns] = np.eye(ns)
-        E[ns:, ns:] = M
-        A[:ns, ns : 2 * ns] = np.eye(ns)
-        A[ns:, :ns] = -K[:, :ns]
-        A[ns:, ns:] = -C
         lam = sla.eigvals(A, E, check_finite=False)
     lam = lam[np.isfinite(lam) & (np.abs(lam) < max_abs)]
     return lam[np.argsort(-lam.real)]
+
+
+def strain_eigen(sa: SystemArrays, x_eq, v_eq=None, t: float = 0.0, max_abs: float = 1e7) -> Eigen:
+    """The eigenvalues of :func:`eigenvalues` (same reduced problem) with the strain part of their
+    right eigenvectors (``(n_strain, k)``, the first ``n_strain`` components of ``z``), sorted by
+    decreasing real part: what the mode tracking of :func:`flutter_sweep` correlates."""
+    ns = sa.layout.n_strain
+    A, E = _reduced(sa, x_eq, v_eq, t)
+    with single_thread_blas():
+        lam, vec = sla.eig(A, E, check_finite=False)
+    ok = np.isfinite(lam) & (np.abs(lam) < max_abs)
+    lam, vec = lam[ok], vec[:ns, ok]
+    order = np.argsort(-lam.real)
+    return Eigen(lam[order], vec[:, order])
+
+
+def mac(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Modal assurance criterion of the columns of ``a`` (n, p) against those of ``b`` (n, q):
+    ``|a_i^H b_j|^2 / ((a_i^H a_i) (b_j^H b_j))``, in [0, 1] (1: the same shape up to a complex
+    factor; 0: orthogonal); 0 where a column is zero."""
+    a = np.asarray(a, complex).reshape(a.shape[0], -1)
+    b = np.asarray(b, complex).reshape(b.shape[0], -1)
+    num = np.abs(a.conj().T @ b) ** 2
+    den = np.real(np.sum(a.conj() * a, axis=0))[:, None] * np.real(np.sum(b.conj() * b, axis=0))[None, :]
+    with np.errstate(invalid="ignore", divide="ignore"):
+        out = np.where(den > 0, num / np.where(den > 0, den, 1.0), 0.0)
+    return np.clip(out, 0.0, 1.0)
 
 
 @dataclass
@@ -146,6 +181,27 @@ class FlutterResult:
     starts: list | None = None
     #: Newton iterations of the refinement solves (root finding), -1 unknown
     refinement_iterations: int = -1
+    #: per speed: the rate vector v of the equilibrium (the port voltages; None where it failed)
+    state_rates: list | None = None
+    #: per speed: the strain part (n_strain, k) of the eigenvectors of ``eigenvalues`` (None where
+    #: the solve failed; None for the whole list when the sweep did not track modes)
+    vectors: list | None = None
+    #: (n_speed, n_mode) complex: the root (Im > 0) of each tracked mode per speed, NaN where the
+    #: mode has none (:func:`track_modes`); None without tracking
+    modes: np.ndarray | None = None
+    #: (n_speed, n_mode): MAC of each tracked mode's strain shape with its shape at the previous
+    #: speed it had a root (NaN at its first speed and where it has none)
+    mode_mac: np.ndarray | None = None
+    #: the tracked mode (column of ``modes``) whose growth rate changes sign first; None: none does
+    flutter_mode: int | None = None
+    #: onset of ``flutter_mode``: root of that mode's growth rate (refined like flutter_speed_m_s)
+    mode_flutter_speed_m_s: float | None = None
+    #: frequency of ``flutter_mode`` at its onset (Hz)
+    mode_flutter_frequency_hz: float | None = None
+    #: True when mode_flutter_speed_m_s was refined to the tolerance (False: grid bracket midpoint)
+    mode_flutter_refined: bool = False
+    #: strain part (n_strain,) of the flutter mode's eigenvector at its onset, largest component 1
+    flutter_mode_shape: np.ndarray | None = None
 
     @property
     def failed_speeds_m_s(self) -> list[float]:
@@ -175,14 +231,22 @@ def growth(lam: np.ndarray, zeta_tol: float = 0.0) -> np.ndarray:
     return lam.real - max(float(zeta_tol), NEUTRAL_REL) * np.abs(lam)
 
 
-def _critical(sa_at, solve_eq, U, min_freq_hz, max_freq_hz=np.inf):
+def _critical(sa_at, solve_eq, U, min_freq_hz, max_freq_hz=np.inf, vectors: bool = False):
+    """At speed ``U``: the oscillatory roots in the band, the non-oscillatory roots, the
+    equilibrium ``(x, v)`` and, with ``vectors``, the strain part of the oscillatory roots'
+    eigenvectors (:func:`strain_eigen`; else None, by the eigenvalue-only :func:`eigenvalues`)."""
     sa = sa_at(U)
     x, v = solve_eq(sa)
-    lam = eigenvalues(sa, x, v)
+    if vectors:
+        e = strain_eigen(sa, x, v)
+        lam, vec = e.eigenvalues, e.eigenvectors
+    else:
+        lam, vec = eigenvalues(sa, x, v), None
     w = np.abs(lam.imag)
-    osc = lam[(w > 2 * np.pi * min_freq_hz) & (w <= 2 * np.pi * max_freq_hz)]
-    real = lam[np.abs(lam.imag) <= 2 * np.pi * min_freq_hz]
-    return osc, real, x
+    band = (w > 2 * np.pi * min_freq_hz) & (w <= 2 * np.pi * max_freq_hz)
+    osc = lam[band]
+    real = lam[w <= 2 * np.pi * min_freq_hz]
+    return osc, real, x, v, (None if vec is None else vec[:, band])
 
 
 def _top(lam: np.ndarray, zeta_tol: float = 0.0) -> float:
@@ -241,6 +305,7 @@ def flutter_sweep(
     max_freq_hz: float = 200.0,
     tol_rel: float = 1e-3,
     zeta_tol: float = ZETA_TOL,
+    track: bool = True,
 ) -> FlutterResult:
     """Eigenvalues over a speed sweep; flutter where an oscillatory root crosses Re = 0.
 
@@ -262,6 +327,17 @@ def flutter_sweep(
     failed solve there: the tightest bracket found). Roots above ``max_freq_hz`` (the
     element-level extension and chordwise modes at kHz, outside the validity of strip theory and
     dominated by linearization round-off) are not considered.
+
+    With ``track`` (default) the grid speeds also compute the strain part of the eigenvectors
+    (:func:`strain_eigen`, same reduced problem as :func:`eigenvalues`) and the roots are followed
+    across the grid by :func:`track_modes` (MAC of the strain part, eigenvalue proximity as the
+    tie-breaker; :data:`TRACKING`). The tracked mode whose growth rate changes sign first
+    (between consecutive converged speeds) is the flutter mode (``flutter_mode``); its onset is
+    refined by Brent's method on that mode's own growth rate (``mode_flutter_speed_m_s``), the
+    mode identified at the refinement speeds (eigenvalues only) as the root nearest the linear
+    interpolation of its grid roots, and at the onset its frequency and the strain part of its
+    eigenvector (``flutter_mode_shape``, the root of largest MAC with the mode's shape at the
+    grid speed past the crossing). The refinement points stay eigenvalue-only.
     """
     if not (tol_rel > 0):
         raise ValueError(f"tol_rel must be positive, got {tol_rel!r}")
@@ -269,7 +345,9 @@ def flutter_sweep(
         raise ValueError(f"zeta_tol must be finite and >= 0, got {zeta_tol!r}")
     speeds = np.asarray(speeds_m_s, float)
     eigs = []
+    vecs = []
     states = []
+    rates = []
     failed = np.zeros(speeds.size, bool)
     reasons = [""] * speeds.size
     first_err = None
@@ -284,18 +362,22 @@ def flutter_sweep(
                 status = f"{stop.reason} after {k} of {speeds.size} speeds"
                 break
             try:
-                osc, real, x = _critical(sa_at, solve_eq, U, min_freq_hz, max_freq_hz)
+                osc, real, x, v, vec = _critical(sa_at, solve_eq, U, min_freq_hz, max_freq_hz, vectors=track)
             except SolverError as err:
                 # recorded; the next speed starts from the last good equilibrium (the solver's job)
                 first_err = first_err or err
                 failed[k] = True
                 reasons[k] = str(err)
                 eigs.append(np.zeros(0, complex))
+                vecs.append(None)
                 states.append(None)
+                rates.append(None)
                 n_done = k + 1
                 continue
             eigs.append(osc)
+            vecs.append(vec)
             states.append(np.array(x, float))
+            rates.append(None if v is None else np.array(v, float))
             maxre[k] = _top(osc, zeta_tol)
             divre[k] = _top(real, zeta_tol)
             n_done = k + 1
@@ -310,7 +392,7 @@ def flutter_sweep(
         raise first_err
     gi = np.flatnonzero(~failed)  # the speeds that converged: crossings are looked for among them
     sg, mg, dg = speeds[gi], maxre[gi], divre[gi]
-    cache: dict = {}  # speed -> (osc, real, x) of the refinement evaluations
+    cache: dict = {}  # speed -> (osc, real, x, v, None) of the refinement evaluations
 
     def crit(U):
         if U not in cache:
@@ -378,6 +460,56 @@ def flutter_sweep(
         ff = float(np.abs(hi_osc[np.argmax(growth(hi_osc, zeta_tol))].imag) / (2 * np.pi))
         if status != "complete":
             status += f"; flutter bracketed between {lo:.6g} and {hi:.6g} m/s"
+    # the tracked flutter mode: root finding on its own growth rate
+    modes = macs = None
+    fm = fm_U = fm_f = fm_shape = None
+    fm_refined = False
+    if track and n_done:
+        modes, macs, shapes = _track(speeds, eigs[:n_done], vecs[:n_done])
+        with np.errstate(invalid="ignore"):
+            gm = growth(modes, zeta_tol) if modes.size else np.zeros((n_done, 0))
+        best = None  # (lo speed, -growth at hi, mode, grid index of lo, grid index of hi)
+        for m in range(modes.shape[1]):
+            for a, b in zip(gi[:-1], gi[1:]):
+                if np.isfinite(gm[a, m]) and np.isfinite(gm[b, m]) and gm[a, m] < 0 <= gm[b, m]:
+                    cand = (float(speeds[a]), -float(gm[b, m]), m, int(a), int(b))
+                    best = cand if best is None or cand < best else best
+                    break
+        if best is not None:
+            _, _, fm, a, b = best
+            la, lb = modes[a, fm], modes[b, fm]
+            Ua, Ub = float(speeds[a]), float(speeds[b])
+
+            def mode_root(U):
+                up = crit(U)[0]
+                up = up[up.imag > 0]
+                if not up.size:
+                    return None
+                pred = la + (lb - la) * (U - Ua) / (Ub - Ua)
+                return up[np.argmin(np.abs(up - pred))]
+
+            def g_mode(U):
+                r = mode_root(U)
+                return -np.inf if r is None else float(growth(np.array([r]), zeta_tol)[0])
+
+            root, err = None, None
+            if refine:
+                with stop_requests() as stop:
+                    root, lo, hi, err = _refine(g_mode, Ua, Ub, gm[a, fm], gm[b, fm], xtol(Ua), stop)
+                    signum = signum or stop.signum
+                if err is not None and status == "complete":
+                    what = stop.reason if err == "stop" else f"equilibrium solve failed: {err}"
+                    status = f"{what} while refining the flutter mode's onset"
+            if root is not None:
+                fm_U, fm_refined = root, True
+                onset = _onset_shape(sa_at, cache, root, mode_root(root), shapes[fm][b], zeta_tol)
+                if onset is not None:
+                    fm_f, fm_shape = onset
+            else:
+                fm_U = 0.5 * (Ua + Ub) if err is None else 0.5 * (lo + hi)
+            if fm_shape is None:  # the grid root past the crossing
+                fm_f = float(abs(lb.imag) / (2 * np.pi))
+                fm_shape = _normalized(shapes[fm][b])
     complete = status == "complete"
     if failed.any():
         bad = ", ".join(f"{u:g}" for u in speeds[failed])
@@ -402,11 +534,68 @@ def flutter_sweep(
         failure_reasons=reasons,
         zeta_tol=float(zeta_tol),
         states=states,
+        state_rates=rates[:n_done],
+        vectors=vecs[:n_done] if track else None,
+        modes=modes,
+        mode_mac=macs,
+        flutter_mode=fm,
+        mode_flutter_speed_m_s=fm_U,
+        mode_flutter_frequency_hz=fm_f,
+        mode_flutter_refined=fm_refined,
+        flutter_mode_shape=fm_shape,
     )
 
 
+def _normalized(v: np.ndarray) -> np.ndarray:
+    """``v`` scaled to its largest component equal to 1 (real)."""
+    v = np.asarray(v, complex)
+    k = int(np.argmax(np.abs(v)))
+    return v / v[k] if v[k] != 0 else v
+
+
+def _onset_shape(sa_at, cache, U, lam_mode, shape_grid, zeta_tol):
+    """Frequency and normalized strain shape of the flutter mode at its refined onset ``U``: the
+    eigenvectors there (:func:`strain_eigen` about the cached equilibrium), the root of largest
+    MAC with ``shape_grid`` (ties: nearest ``lam_mode``). None when ``U`` was not evaluated."""
+    if U not in cache or lam_mode is None:
+        return None
+    x, v = cache[U][2], cache[U][3]
+    e = strain_eigen(sa_at(U), x, v)
+    up = e.eigenvalues.imag > 0
+    lam, vec = e.eigenvalues[up], e.eigenvectors[:, up]
+    if not lam.size:
+        return None
+    cost = 1.0 - mac(shape_grid[:, None], vec)[0] + TIE_WEIGHT * _rel_distance(np.array([lam_mode]), lam)[0]
+    j = int(np.argmin(cost))
+    return float(lam[j].imag / (2 * np.pi)), _normalized(vec[:, j])
+
+
+def _rel_distance(pred: np.ndarray, lam: np.ndarray) -> np.ndarray:
+    """``min(|pred_i - lam_j| / max(|pred_i|, |lam_j|), 1)``: eigenvalue distance relative to the
+    roots' size, capped at 1."""
+    d = np.abs(pred[:, None] - lam[None, :])
+    scale = np.maximum(np.maximum(np.abs(pred)[:, None], np.abs(lam)[None, :]), 1e-300)
+    return np.minimum(d / scale, 1.0)
+
+
+#: weight of the relative eigenvalue distance in the tracking cost ``1 - MAC + TIE_WEIGHT d``: a
+#: tie-breaker, so shapes decide unless two candidates' MAC are within about 0.1 of each other
+TIE_WEIGHT = 0.1
+
 #: how roots are followed from one speed to the next (stored in the flutter dataset's attrs)
 TRACKING = (
+    "eigenvector correlation: the roots with Im > 0 at each speed are assigned one-to-one "
+    "(Hungarian assignment, scipy.optimize.linear_sum_assignment) to the modes at the previous "
+    "speeds by the cost 1 - MAC + 0.1 d, MAC the modal assurance criterion |a^H b|^2 / "
+    "(|a|^2 |b|^2) of the strain part of the eigenvectors (the mode's last shape against the "
+    "root's), d the distance of the root from the mode's root predicted by linear extrapolation "
+    "from the two previous speeds, relative to the roots' magnitude and capped at 1 (the "
+    "tie-breaker); a root left over starts a new mode, a mode without a root is NaN at that speed "
+    "and is matched again from its last root and shape"
+)
+
+#: the tracking of results without eigenvectors (``track_modes`` without ``vectors``)
+TRACKING_EIGENVALUES = (
     "minimum distance in the complex plane: the roots with Im > 0 at each speed are assigned "
     "one-to-one (Hungarian assignment, scipy.optimize.linear_sum_assignment) to the modes' "
     "roots predicted by linear extrapolation from the two previous speeds (the previous root "
@@ -415,42 +604,69 @@ TRACKING = (
 )
 
 
-def track_modes(speeds_m_s, eigenvalues) -> np.ndarray:
-    """Follow the oscillatory roots across the speeds: ``(n_speed, n_mode)`` complex array of the
-    root (Im > 0) of each mode at each speed, NaN where a mode has no root; modes numbered by
-    increasing frequency at the speed they first appear. See :data:`TRACKING`."""
+def _track(speeds_m_s, eigenvalues, vectors=None):
+    """The tracking of :func:`track_modes`: ``(roots, mac, shapes)``, ``roots`` and ``mac``
+    ``(n_speed, n_mode)`` (mac NaN at a mode's first speed and where it has no root), ``shapes``
+    per mode a dict speed index -> strain shape (empty without ``vectors``)."""
     U = np.asarray(speeds_m_s, float)
-    cols: list[list] = []  # per mode: list of (speed index, root)
+    use_vec = vectors is not None
+    cols: list[list] = []  # per mode: list of (speed index, root, shape, mac)
     for k, lam in enumerate(eigenvalues):
         lam = np.asarray(lam, complex)
-        up = lam[lam.imag > 0]
-        up = up[np.argsort(up.imag)]
+        sel = np.flatnonzero(lam.imag > 0)
+        sel = sel[np.argsort(lam[sel].imag)]
+        up = lam[sel]
+        vk = vectors[k] if use_vec else None
+        sh = [None] * up.size if vk is None else [vk[:, j] for j in sel]
         if cols and up.size:
             pred = []
             for c in cols:
-                (k1, l1) = c[-1]
+                (k1, l1) = c[-1][:2]
                 if len(c) >= 2 and c[-2][0] == k1 - 1 and k1 == k - 1:
-                    (k0, l0) = c[-2]
+                    (k0, l0) = c[-2][:2]
                     d = U[k1] - U[k0]
                     l1 = l1 + (l1 - l0) * ((U[k] - U[k1]) / d if d != 0 else 0.0)
                 pred.append(l1)
             pred = np.asarray(pred)
-            cost = np.abs(pred[:, None] - up[None, :])
+            if vk is not None:
+                last = [c[-1][2] for c in cols]
+                ok = np.array([v is not None for v in last])
+                M = np.zeros((len(cols), up.size))
+                if ok.any():
+                    M[ok] = mac(np.stack([v for v in last if v is not None], axis=1), vk[:, sel])
+                cost = 1.0 - M + TIE_WEIGHT * _rel_distance(pred, up)
+            else:
+                M = np.full((len(cols), up.size), np.nan)
+                cost = np.abs(pred[:, None] - up[None, :])
             ri, ci = linear_sum_assignment(cost)
             taken = set()
             for r, c in zip(ri, ci):
-                cols[r].append((k, up[c]))
+                cols[r].append((k, up[c], sh[c], M[r, c]))
                 taken.add(c)
-            new = [up[c] for c in range(up.size) if c not in taken]
+            new = [c for c in range(up.size) if c not in taken]
         else:
-            new = list(up)
-        for l in new:
-            cols.append([(k, l)])
+            new = list(range(up.size))
+        for c in new:
+            cols.append([(k, up[c], sh[c], np.nan)])
     out = np.full((U.size, len(cols)), np.nan + 1j * np.nan)
+    macs = np.full((U.size, len(cols)), np.nan)
     for m, c in enumerate(cols):
-        for k, l in c:
+        for k, l, _, q in c:
             out[k, m] = l
+            macs[k, m] = q
+    order = list(range(len(cols)))
     if cols:  # number the modes by the speed they appear, then by frequency there
         first = [(c[0][0], c[0][1].imag) for c in cols]
-        out = out[:, sorted(range(len(cols)), key=lambda m: first[m])]
-    return out
+        order = sorted(order, key=lambda m: first[m])
+    shapes = [{k: v for k, _, v, _ in cols[m] if v is not None} for m in order]
+    return out[:, order], macs[:, order], shapes
+
+
+def track_modes(speeds_m_s, eigenvalues, vectors=None) -> np.ndarray:
+    """Follow the oscillatory roots across the speeds: ``(n_speed, n_mode)`` complex array of the
+    root (Im > 0) of each mode at each speed, NaN where a mode has no root; modes numbered by
+    increasing frequency at the speed they first appear. With ``vectors`` (per speed the strain
+    part ``(n_strain, k)`` of the eigenvectors of ``eigenvalues``, None where none) the roots are
+    assigned by :data:`TRACKING` (MAC, eigenvalue proximity the tie-breaker); without, by
+    :data:`TRACKING_EIGENVALUES`."""
+    return _track(speeds_m_s, eigenvalues, vectors)[0]
