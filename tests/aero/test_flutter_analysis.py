@@ -127,7 +127,7 @@ def test_case_kind_runs_through_api(coarse):
     # same sweep as flutter_search on the same grid: identical flutter speed (same code path)
     assert ds.attrs["flutter_speed_m_s"] == pytest.approx(coarse.flutter_speed_m_s, rel=1e-12)
     assert ds.attrs["flutter_refined"] == 1 and ds.attrs["divergence_refined"] == 1
-    assert "minimum distance" in ds.attrs["mode_tracking"]
+    assert "eigenvector correlation" in ds.attrs["mode_tracking"]  # MAC tracking at the grid speeds
 
 
 def test_case_density_override_lowers_flutter_speed():

@@ -10,7 +10,15 @@ import xarray as xr
 from ..build import build_model
 from ..case import Case
 from ..model.parameters import with_flight_condition
-from ..solvers.stability import TRACKING, ZETA_TOL, FlutterResult, eigen, flutter_sweep, track_modes
+from ..solvers.stability import (
+    TRACKING,
+    TRACKING_EIGENVALUES,
+    ZETA_TOL,
+    FlutterResult,
+    eigen,
+    flutter_sweep,
+    track_modes,
+)
 from ..solvers.common import SolverError
 from ..solvers.static import StaticSettings, solve_static
 
@@ -24,6 +32,7 @@ def flutter_search(
     min_freq_hz: float = 0.05,
     zeta_tol: float = ZETA_TOL,
     continuation: bool = True,
+    start_state: tuple | None = None,
 ) -> FlutterResult:
     """Sweep the freestream speed of ``case`` (its aerodynamics section) and locate flutter.
 
@@ -39,7 +48,10 @@ def flutter_search(
     ``tol_m_s`` when given); ``density_kg_m3`` overrides the aerodynamics section's density;
     ``zeta_tol`` is the near-neutral threshold on the damping ratio. The result carries the Newton
     iterations and load steps of each speed's solve (``newton_iterations``, ``load_steps``,
-    ``starts``) and the total of the refinement solves (``refinement_iterations``).
+    ``starts``) and the total of the refinement solves (``refinement_iterations``). ``start_state``,
+    an equilibrium ``(x, v)`` of the same model layout (e.g. of a neighbouring parameter value in
+    :func:`flutter_map`), is where the first speed's solve starts (Newton at full load, start
+    ``"given"``), before the undeformed wing.
     """
     if case.aerodynamics is None:
         raise ValueError("flutter_search: the case has no aerodynamics section")
@@ -60,11 +72,14 @@ def flutter_search(
         x, v = solved[near]
         return solve_static(s, StaticSettings(load_steps=1), y0=_y(x, v)), "previous"
 
+    def _given(s):
+        return solve_static(s, StaticSettings(load_steps=1), y0=_y(*start_state)), "given"
+
     def solve_eq(s):
         U = float(s.aero.U)
         order = [_warm, _cold] if continuation else [_cold, _warm]
         if not solved:
-            order = [_cold]
+            order = [_cold] if start_state is None else [_given, _cold]
         its = steps = 0
         errors = []
         for attempt in order:
@@ -107,8 +122,13 @@ def flutter_search(
 def flutter_dataset(res: FlutterResult) -> xr.Dataset:
     """The V-g-f data of a sweep: per speed and tracked mode (:func:`~piezowing.solvers.stability.track_modes`,
     roots with Im > 0) the eigenvalue, frequency and damping ratio; the flutter and divergence
-    speeds in the attrs (NaN: none in the range)."""
-    lam = track_modes(res.speeds_m_s, res.eigenvalues)
+    speeds in the attrs (NaN: none in the range). A sweep that tracked its modes by eigenvector
+    correlation adds the MAC of each step (``tracking_mac``), the flutter mode (attrs
+    ``flutter_mode``, its own onset ``flutter_mode_speed_m_s`` and frequency
+    ``flutter_mode_frequency_hz``) and its strain shape at the onset (``flutter_mode_shape_real``,
+    ``_imag`` over ``element`` x ``component``, largest component 1)."""
+    tracked = res.modes is not None
+    lam = res.modes if tracked else track_modes(res.speeds_m_s, res.eigenvalues)
     nm = lam.shape[1]
     ds = xr.Dataset(coords={"speed": ("speed", res.speeds_m_s, {"units": "m/s"}), "mode": np.arange(nm)})
     with np.errstate(invalid="ignore", divide="ignore"):
@@ -154,14 +174,43 @@ def flutter_dataset(res: FlutterResult) -> xr.Dataset:
     ds.attrs["failed_speeds_m_s"] = [float(u) for u in res.speeds_m_s[failed]]
     ds.attrs["failure_reasons"] = " | ".join(f"{u:g} m/s: {r}" for u, r, f in zip(res.speeds_m_s, reasons, failed) if f)
     ds.attrs["zeta_tol"] = float(res.zeta_tol)
-    ds["mode"].attrs["tracking"] = TRACKING
+    tracking = TRACKING if tracked else TRACKING_EIGENVALUES
+    ds["mode"].attrs["tracking"] = tracking
+    if tracked:
+        ds["tracking_mac"] = (
+            ("speed", "mode"),
+            np.asarray(res.mode_mac, float),
+            {"units": "1", "long_name": "MAC of the mode's strain shape with its shape at its previous speed"},
+        )
+    fm = -1 if res.flutter_mode is None else int(res.flutter_mode)
+    ds.attrs["flutter_mode"] = fm
+    ds.attrs["flutter_mode_speed_m_s"] = np.nan if res.mode_flutter_speed_m_s is None else res.mode_flutter_speed_m_s
+    ds.attrs["flutter_mode_frequency_hz"] = (
+        np.nan if res.mode_flutter_frequency_hz is None else res.mode_flutter_frequency_hz
+    )
+    ds.attrs["flutter_mode_refined"] = int(res.mode_flutter_refined)
+    if res.flutter_mode_shape is not None:
+        from ..results import COMPONENTS
+
+        shape = np.asarray(res.flutter_mode_shape, complex).reshape(-1, 4)
+        ds = ds.assign_coords(component=COMPONENTS)
+        for part, val in (("real", shape.real), ("imag", shape.imag)):
+            ds[f"flutter_mode_shape_{part}"] = (
+                ("element", "component"),
+                val,
+                {
+                    "units": "1",
+                    "long_name": f"{part} part of the flutter mode's strain eigenvector at its onset "
+                    "(per element: eps_x, kappa_x, kappa_y, kappa_z; largest component 1)",
+                },
+            )
     ds.attrs["flutter_speed_m_s"] = np.nan if res.flutter_speed_m_s is None else res.flutter_speed_m_s
     ds.attrs["flutter_frequency_hz"] = np.nan if res.flutter_frequency_hz is None else res.flutter_frequency_hz
     ds.attrs["divergence_speed_m_s"] = np.nan if res.divergence_speed_m_s is None else res.divergence_speed_m_s
     ds.attrs["flutter_refined"] = int(res.flutter_refined)
     ds.attrs["divergence_refined"] = int(res.divergence_refined)
     ds.attrs["tolerance_rel"] = float(res.tolerance_rel)
-    ds.attrs["mode_tracking"] = TRACKING
+    ds.attrs["mode_tracking"] = tracking
     ds.attrs["complete"] = int(res.complete)
     ds.attrs["status"] = res.status
     ds.attrs["stop_signal"] = int(res.signal)
