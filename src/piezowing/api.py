@@ -88,6 +88,8 @@ def run(case: Case | str | Path | dict, progress=None) -> xr.Dataset:
         return ds
     if an.kind == "flutter":
         return _run_flutter(case)
+    if an.kind == "flutter_map":
+        return _run_flutter_map(case)
     if an.kind == "continuation":
         return _run_continuation(case, model, progress)
     lay = model.layout
@@ -213,6 +215,18 @@ def _run_flutter(case: Case) -> xr.Dataset:
     from .studies.aeroelastic import flutter_analysis
 
     return flutter_analysis(case)
+
+
+def _run_flutter_map(case: Case) -> xr.Dataset:
+    """The flutter_map analysis kind: one flutter sweep per parameter value
+    (:func:`piezowing.studies.aeroelastic.flutter_map_analysis`); a value whose sweep fails is
+    recorded (``sweep_failed``) and the map goes on; warns when the map is incomplete."""
+    from .studies.aeroelastic import flutter_map_analysis
+
+    ds = flutter_map_analysis(case)
+    if not ds.attrs["complete"]:
+        warnings.warn(f"flutter map incomplete: {ds.attrs['status']}", RuntimeWarning, stacklevel=3)
+    return ds
 
 
 __all__ = ["run", "as_case", "load_case", "SolverError"]

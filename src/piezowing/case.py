@@ -1646,6 +1646,60 @@ class FlutterAnalysis(_Strict):
         return None
 
 
+#: the parameters of a flutter map: the root angle of attack (replaces the aerodynamics section's),
+#: a vertical dead force at the tip (added to the case's point loads) and the air density
+FLUTTER_MAP_PARAMETERS = ("root_aoa_deg", "tip_load_N", "density_kg_m3")
+
+
+class FlutterMapAnalysis(FlutterAnalysis):
+    """Flutter boundary in two parameters: one flutter sweep over ``speeds_m_s`` (as the flutter
+    analysis) per value of ``parameter``, the first speed of each sweep starting from the
+    equilibrium at the previous value's first speed. ``root_aoa_deg`` replaces the aerodynamics
+    section's root angle of attack, ``tip_load_N`` adds a vertical dead force (along +z of the
+    root frame; negative: downward) at the tip to the case's loads, ``density_kg_m3`` sets the air
+    density of the sweeps. A value whose sweep fails at every speed is recorded
+    (``sweep_failed``, attrs ``failure_reasons``) and the map goes on. The result has the flutter
+    speed and frequency, the flutter mode's own onset and the divergence speed against the
+    parameter, and the growth rate ``max_real`` over speed x parameter. Example::
+
+        analysis: {
+            kind: flutter_map,
+            speeds_m_s: {start: 30, stop: 106, step: 4},
+            parameter: root_aoa_deg,
+            values: [0, 1, 2, 3],
+        }
+    """
+
+    kind: Literal["flutter_map"] = "flutter_map"
+    parameter: Literal["root_aoa_deg", "tip_load_N", "density_kg_m3"] = Field(
+        ...,
+        description="the second parameter: root angle of attack (deg), vertical dead tip force (N, along +z) "
+        "or air density (kg/m^3)",
+    )
+    values: list[Finite] = Field(
+        ..., description="the parameter's values, strictly increasing or strictly decreasing (1 to 1000)"
+    )
+
+    @model_validator(mode="after")
+    def _values(self):
+        v = self.values
+        if len(v) < 1 or len(v) > 1000:
+            raise ValueError(f"values: {len(v)} values; need 1 to 1000")
+        steps = [b - a for a, b in zip(v, v[1:])]
+        if steps and not (all(d > 0 for d in steps) or all(d < 0 for d in steps)):
+            raise ValueError("values: the values must be strictly monotone (all increasing or all decreasing)")
+        if self.parameter == "root_aoa_deg" and any(abs(x) > 30 for x in v):
+            raise ValueError(f"values: angles must be in [-30, 30] deg for parameter root_aoa_deg, got {v}")
+        if self.parameter == "density_kg_m3":
+            if any(x <= 0 for x in v):
+                raise ValueError(f"values: densities must be > 0 for parameter density_kg_m3, got {v}")
+            if self.density_kg_m3 is not None or self.altitude_m is not None:
+                raise ValueError(
+                    "parameter: the map's parameter density_kg_m3 sets the density; remove density_kg_m3 and altitude_m"
+                )
+        return self
+
+
 class ContinuationAnalysis(_Strict):
     """Static equilibria traced in a parameter by predictor-corrector continuation (issue 28;
     docs/theory.md, section 11): from the static equilibrium at ``range[0]`` to ``range[1]``,
@@ -1709,7 +1763,13 @@ class ContinuationAnalysis(_Strict):
 
 Analysis = Annotated[
     Union[
-        StaticAnalysis, ModalAnalysis, DynamicAnalysis, FrequencyResponseAnalysis, FlutterAnalysis, ContinuationAnalysis
+        StaticAnalysis,
+        ModalAnalysis,
+        DynamicAnalysis,
+        FrequencyResponseAnalysis,
+        FlutterAnalysis,
+        FlutterMapAnalysis,
+        ContinuationAnalysis,
     ],
     Field(discriminator="kind"),
 ]
@@ -1908,8 +1968,10 @@ class Case(_Strict):
                 f"analysis.kind: a {self.analysis.kind} analysis does not take circuit networks yet "
                 f"(circuits[{i}], kind {c.kind}); run a dynamic analysis"
             )
-        if self.analysis.kind == "flutter" and self.aerodynamics is None:
-            raise ValueError("analysis: a flutter analysis needs an aerodynamics section (speed_m_s, chord_m, ...)")
+        if self.analysis.kind in ("flutter", "flutter_map") and self.aerodynamics is None:
+            raise ValueError(
+                f"analysis: a {self.analysis.kind} analysis needs an aerodynamics section (speed_m_s, chord_m, ...)"
+            )
         if self.analysis.kind == "dynamic":
             for fld in ("initial_strain", "initial_strain_rate"):
                 val = getattr(self.analysis, fld)

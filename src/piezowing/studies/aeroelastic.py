@@ -245,6 +245,222 @@ def flutter_analysis(case: Case) -> xr.Dataset:
     return ds
 
 
+UNITS = {"root_aoa_deg": "deg", "tip_load_N": "N", "density_kg_m3": "kg/m^3"}
+
+
+def case_at(case: Case, parameter: str, value: float) -> Case:
+    """The case at a flutter-map parameter value: ``root_aoa_deg`` replaces the aerodynamics
+    section's root angle of attack, ``tip_load_N`` adds a vertical dead force ``(0, 0, value)`` N
+    at the tip to the point loads; ``density_kg_m3`` leaves the case as it is (the sweep sets it)."""
+    from ..case import PointLoad, revalidate
+
+    if parameter == "root_aoa_deg":
+        aero = case.aerodynamics.model_copy(update={"root_aoa_deg": float(value)})
+        return revalidate(case.model_copy(update={"aerodynamics": aero}))
+    if parameter == "tip_load_N":
+        tip = PointLoad(node="tip", force_N=(0.0, 0.0, float(value)))
+        loads = case.loads.model_copy(update={"point": [*case.loads.point, tip]})
+        return revalidate(case.model_copy(update={"loads": loads}))
+    if parameter == "density_kg_m3":
+        return case
+    raise ValueError(f"unknown flutter map parameter {parameter!r}; one of {', '.join(UNITS)}")
+
+
+@dataclass
+class FlutterMap:
+    """One flutter sweep per parameter value (:func:`flutter_map`)."""
+
+    parameter: str
+    values: np.ndarray
+    speeds_m_s: np.ndarray
+    sweeps: list  # per value: the FlutterResult, None where every speed failed or it was not run
+    reasons: list  # per value: why the sweep failed ("" where it ran)
+    complete: bool
+    status: str
+    signal: int = 0
+
+
+def flutter_map(
+    case: Case,
+    parameter: str,
+    values,
+    speeds_m_s,
+    tol_rel: float = 1e-3,
+    density_kg_m3: float | None = None,
+    min_freq_hz: float = 0.05,
+    zeta_tol: float = ZETA_TOL,
+    continuation: bool = True,
+) -> FlutterMap:
+    """Flutter sweeps of ``case`` over ``speeds_m_s``, one per value of ``parameter``
+    (:func:`case_at`; ``density_kg_m3`` as the parameter sets the sweep's density, else
+    ``density_kg_m3`` overrides the aerodynamics section's). With ``continuation`` the first speed
+    of each sweep starts from the equilibrium at the first converged speed of the previous value's
+    sweep (:func:`flutter_search` ``start_state``; the undeformed wing when that fails). A value
+    whose sweep raises :class:`SolverError` (every speed failed) is recorded and the map goes on;
+    a stop request ends it with the values computed (``complete`` False)."""
+    from ..interrupts import Interrupted
+
+    vals = np.asarray(values, float)
+    speeds = np.asarray(speeds_m_s, float)
+    sweeps: list = []
+    reasons: list = []
+    status, signum = "complete", 0
+    start = None
+    for val in vals:
+        c = case_at(case, parameter, float(val))
+        rho = float(val) if parameter == "density_kg_m3" else density_kg_m3
+        try:
+            res = flutter_search(
+                c,
+                speeds,
+                tol_rel=tol_rel,
+                density_kg_m3=rho,
+                min_freq_hz=min_freq_hz,
+                zeta_tol=zeta_tol,
+                continuation=continuation,
+                start_state=start,
+            )
+        except SolverError as err:
+            sweeps.append(None)
+            reasons.append(str(err))
+            continue
+        except Interrupted as err:
+            if not sweeps:
+                raise
+            status, signum = f"stopped by signal {err.signum} before {parameter} = {val:g}", err.signum
+            break
+        except KeyboardInterrupt:
+            if not sweeps:
+                raise
+            status, signum = f"interrupted before {parameter} = {val:g}", 2
+            break
+        sweeps.append(res)
+        reasons.append("")
+        good = [k for k, x in enumerate(res.states or []) if x is not None]
+        if continuation and good:
+            start = (res.states[good[0]], res.state_rates[good[0]])
+        if res.signal:
+            status, signum = f"{res.status} (at {parameter} = {val:g})", res.signal
+            break
+    if all(r is None for r in sweeps) and sweeps:
+        raise SolverError(f"flutter map: every sweep failed; at {parameter} = {vals[0]:g}: {reasons[0]}")
+    bad = [f"{v:g}" for v, r in zip(vals, sweeps) if r is None]
+    if status == "complete" and len(sweeps) < vals.size:
+        status = f"stopped after {len(sweeps)} of {vals.size} values"
+    if bad:
+        status += f"; the sweep failed at {len(bad)} of {len(sweeps)} values ({parameter} = {', '.join(bad)})"
+    incomplete = [f"{v:g}" for v, r in zip(vals, sweeps) if r is not None and not r.complete]
+    if incomplete:
+        status += f"; sweeps incomplete at {parameter} = {', '.join(incomplete)}"
+    complete = len(sweeps) == vals.size and not bad and not incomplete
+    return FlutterMap(parameter, vals[: len(sweeps)], speeds, sweeps, reasons, complete, status, int(signum))
+
+
+def flutter_map_dataset(fm: FlutterMap) -> xr.Dataset:
+    """The flutter map as a dataset over the parameter (dimension named by it) and ``speed``:
+    ``flutter_speed``, ``flutter_frequency``, ``flutter_mode_speed`` (the tracked flutter mode's
+    own onset), ``flutter_mode_frequency``, ``divergence_speed`` (NaN: none in the range or the
+    sweep failed), their ``*_refined`` flags, ``sweep_failed``; over speed x parameter the growth
+    rate ``max_real`` (largest ``Re(lambda) - zeta_tol |lambda|`` of the oscillatory roots; NaN
+    where the solve failed or the sweep stopped) and ``equilibrium_failed``."""
+    p = fm.parameter
+    nv, ns = fm.values.size, fm.speeds_m_s.size
+    grid = np.full((ns, nv), np.nan)
+    eq_failed = np.ones((ns, nv), np.int8)
+    scalars = {
+        k: np.full(nv, np.nan)
+        for k in ("flutter_speed", "flutter_frequency", "flutter_mode_speed", "flutter_mode_frequency", "divergence")
+    }
+    flags = {k: np.zeros(nv, np.int8) for k in ("flutter_refined", "divergence_refined", "sweep_failed", "complete")}
+    for j, r in enumerate(fm.sweeps):
+        if r is None:
+            flags["sweep_failed"][j] = 1
+            continue
+        n = r.speeds_m_s.size
+        grid[:n, j] = r.max_real
+        eq_failed[:n, j] = 0 if r.failed is None else np.asarray(r.failed, np.int8)
+        for k, val in (
+            ("flutter_speed", r.flutter_speed_m_s),
+            ("flutter_frequency", r.flutter_frequency_hz),
+            ("flutter_mode_speed", r.mode_flutter_speed_m_s),
+            ("flutter_mode_frequency", r.mode_flutter_frequency_hz),
+            ("divergence", r.divergence_speed_m_s),
+        ):
+            scalars[k][j] = np.nan if val is None else val
+        flags["flutter_refined"][j] = int(r.flutter_refined)
+        flags["divergence_refined"][j] = int(r.divergence_refined)
+        flags["complete"][j] = int(r.complete)
+    ds = xr.Dataset(
+        coords={
+            p: (p, fm.values, {"units": UNITS[p]}),
+            "speed": ("speed", fm.speeds_m_s, {"units": "m/s"}),
+        }
+    )
+    ds["flutter_speed"] = (p, scalars["flutter_speed"], {"units": "m/s", "long_name": "flutter speed (NaN: none)"})
+    ds["flutter_frequency"] = (p, scalars["flutter_frequency"], {"units": "Hz"})
+    ds["flutter_mode_speed"] = (
+        p,
+        scalars["flutter_mode_speed"],
+        {"units": "m/s", "long_name": "onset of the tracked flutter mode (root of its own damping)"},
+    )
+    ds["flutter_mode_frequency"] = (p, scalars["flutter_mode_frequency"], {"units": "Hz"})
+    ds["divergence_speed"] = (p, scalars["divergence"], {"units": "m/s", "long_name": "divergence speed (NaN: none)"})
+    ds["flutter_refined"] = (p, flags["flutter_refined"])
+    ds["divergence_refined"] = (p, flags["divergence_refined"])
+    ds["sweep_failed"] = (p, flags["sweep_failed"], {"long_name": "1 where the sweep failed at every speed"})
+    ds["sweep_complete"] = (p, flags["complete"])
+    ds["max_real"] = (
+        ("speed", p),
+        grid,
+        {
+            "units": "1/s",
+            "long_name": "largest Re(lambda) - zeta_tol |lambda| of the oscillatory roots (NaN: failed or not run)",
+        },
+    )
+    ds["equilibrium_failed"] = (("speed", p), eq_failed, {"long_name": "1 where the static equilibrium solve failed"})
+    first = next(r for r in fm.sweeps if r is not None)
+    ds.attrs.update(
+        {
+            "parameter": p,
+            "failure_reasons": " | ".join(f"{p} = {v:g}: {r}" for v, r in zip(fm.values, fm.reasons) if r),
+            "zeta_tol": float(first.zeta_tol),
+            "tolerance_rel": float(first.tolerance_rel),
+            "mode_tracking": TRACKING,
+            "complete": int(fm.complete),
+            "status": fm.status,
+            "stop_signal": int(fm.signal),
+        }
+    )
+    return ds
+
+
+def flutter_map_analysis(case: Case) -> xr.Dataset:
+    """Run a case whose ``analysis.kind`` is ``flutter_map`` (:func:`flutter_map` over
+    ``analysis.values`` of ``analysis.parameter``); the dataset of :func:`flutter_map_dataset`
+    with the case attrs."""
+    an = case.analysis
+    fm = flutter_map(
+        case,
+        an.parameter,
+        an.values,
+        an.speeds(),
+        tol_rel=an.tolerance_rel,
+        density_kg_m3=an.density(),
+        min_freq_hz=an.min_frequency_hz,
+        zeta_tol=an.zeta_tol,
+        continuation=an.continuation,
+    )
+    ds = flutter_map_dataset(fm)
+    from ..results import _common_attrs
+
+    ds.attrs.update(_common_attrs(case, {"analysis": "flutter_map"}))
+    ds.attrs["min_frequency_hz"] = float(an.min_frequency_hz)
+    if an.parameter != "density_kg_m3":
+        rho = an.density()
+        ds.attrs["density_kg_m3"] = float(case.aerodynamics.density() if rho is None else rho)
+    return ds
+
+
 @dataclass
 class LimitCycle:
     amplitude_m: float  # half peak-to-peak of the tip vertical displacement over the window
@@ -272,4 +488,14 @@ def detect_limit_cycle(ds: xr.Dataset, window_s: float = 10.0, component: str = 
     return LimitCycle(float(0.5 * (z.max() - z.min())), float(f[k]), float(z.mean()), bool(settled))
 
 
-__all__ = ["flutter_search", "flutter_dataset", "flutter_analysis", "detect_limit_cycle", "eigen"]
+__all__ = [
+    "flutter_search",
+    "flutter_dataset",
+    "flutter_analysis",
+    "flutter_map",
+    "flutter_map_dataset",
+    "flutter_map_analysis",
+    "case_at",
+    "detect_limit_cycle",
+    "eigen",
+]
