@@ -194,7 +194,7 @@ def run(
 ):
     """Run a case's analysis and write the results (an xarray Dataset) to a netCDF file.
 
-    The analysis (static, modal, dynamic, frequency response or flutter) is chosen by the case's
+    The analysis (static, modal, dynamic, frequency response, flutter, flutter map or continuation) is chosen by the case's
     'analysis.kind'. The output path is checked before the run starts, and the file is written
     atomically (a failed write leaves any previous file intact). A dynamic run shows a progress bar (unless --quiet). If it stops
     early (Newton failure, non-finite state, Ctrl-C, SIGTERM or SIGHUP) what was computed, up to
@@ -238,6 +238,16 @@ def run(
         _summary(ds, output)
     if ds.attrs.get("analysis") == "flutter" and not ds.attrs.get("complete", 1):
         _flutter_incomplete(ds, output)
+    if ds.attrs.get("analysis") == "flutter_map" and not ds.attrs.get("complete", 1):
+        from .interrupts import exit_code
+
+        typer.echo(
+            f"warning: flutter map incomplete ({ds.attrs.get('status')}); the values computed are written to "
+            f"{output} (attrs complete = 0)",
+            err=True,
+        )
+        sig = int(ds.attrs.get("stop_signal", 0))
+        raise typer.Exit(exit_code(sig) if sig else EXIT_FAILED)
     if ds.attrs.get("analysis") == "continuation" and not ds.attrs.get("complete", 1):
         typer.echo(
             f"warning: continuation incomplete ({ds.attrs.get('status')}); the points traced are written "
@@ -309,6 +319,9 @@ def _summary(ds, output):
         bad = list(np.atleast_1d(ds.attrs.get("failed_speeds_m_s", [])))
         if bad:
             typer.echo(_failed_line([float(u) for u in bad]), err=True)
+    elif kind == "flutter_map":
+        for line in _flutter_map_lines(ds):
+            typer.echo(f"  {line}")
     elif kind == "continuation":
         name = ds.attrs.get("parameter")
         p = ds[name].values
@@ -317,6 +330,27 @@ def _summary(ds, output):
         typer.echo(
             f"  folds at {name} = {ds.attrs.get('folds')}; stability changes {ds.attrs.get('stability_changes')}"
         )
+
+
+def _flutter_map_lines(ds) -> list[str]:
+    """Summary of a flutter map: per parameter value the flutter speed and frequency and the
+    divergence speed (or none in the speed range, or the sweep failed)."""
+    import math
+
+    p = ds.attrs.get("parameter")
+    U = ds["speed"].values
+    rng = f"{U[0]:g}-{U[-1]:g} m/s" if U.size else "the range"
+    lines = []
+    for j, val in enumerate(ds[p].values):
+        if int(ds["sweep_failed"].values[j]):
+            lines.append(f"{p} = {val:g}: sweep failed")
+            continue
+        uf, ff = float(ds["flutter_speed"].values[j]), float(ds["flutter_frequency"].values[j])
+        ud = float(ds["divergence_speed"].values[j])
+        fl = f"flutter {uf:.4f} m/s ({ff:.4f} Hz)" if math.isfinite(uf) else f"no flutter in {rng}"
+        dv = f"divergence {ud:.4f} m/s" if math.isfinite(ud) else "no divergence"
+        lines.append(f"{p} = {val:g}: {fl}, {dv}")
+    return lines
 
 
 def _failed_line(speeds) -> str:
@@ -745,7 +779,8 @@ def plot(
 
     static: deformed shape (3-D) and element strains; modal: mode shapes; dynamic: tip
     history, port voltages and their sum, RMS voltage per port, 3-D snapshots of the wing;
-    flutter: damping ratio and frequency against speed.
+    flutter: damping ratio and frequency against speed; flutter map: flutter speed against the
+    parameter and the growth-rate map over parameter and speed.
     """
     from .output import check_output_dir
     from .plots import plot_result

@@ -22,6 +22,7 @@ __all__ = [
     "plot_rms_bars",
     "plot_deformation_3d",
     "plot_flutter",
+    "plot_flutter_map",
     "plot_gust_psd",
     "plot_gust",
     "plot_modes",
@@ -323,6 +324,51 @@ def plot_flutter(flutter_ds, n_roots: int = 12) -> Figure:
     return fig
 
 
+def plot_flutter_map(map_ds) -> Figure:
+    """A flutter map (:func:`piezowing.studies.aeroelastic.flutter_map_dataset`): above, the
+    flutter and divergence speeds against the parameter (values whose sweep failed marked on the
+    axis); below, the growth rate ``max_real`` over parameter x speed (colour, centred at zero;
+    white where the solve failed) with its zero contour, the flutter boundary."""
+    from matplotlib.colors import TwoSlopeNorm
+
+    ds = _as_dataset(map_ds)
+    _need(ds, "flutter_speed", "max_real", "speed", analysis="flutter_map")
+    p = ds.attrs.get("parameter", ds["flutter_speed"].dims[0])
+    P = ds[p].values
+    U = ds["speed"].values
+    unit = ds[p].attrs.get("units", "")
+    label = f"{p} ({unit})" if unit else p
+    fig = _figure(7.0, 7.0)
+    ax1, ax2 = fig.subplots(2, 1, sharex=True)
+    uf = ds["flutter_speed"].values
+    ud = ds["divergence_speed"].values if "divergence_speed" in ds else np.full(P.size, np.nan)
+    ax1.plot(P, uf, "o-", color="C3", label="flutter")
+    if np.isfinite(ud).any():
+        ax1.plot(P, ud, "s:", color="C2", label="divergence")
+    if "sweep_failed" in ds and ds["sweep_failed"].values.any():
+        bad = ds["sweep_failed"].values.astype(bool)
+        ax1.plot(P[bad], np.full(bad.sum(), U[0]), "kx", label="sweep failed")
+    ax1.set_ylabel("speed (m/s)")
+    ax1.grid(True, alpha=0.3)
+    ax1.legend(fontsize=8)
+    g = ds["max_real"].values  # (speed, parameter)
+    fin = g[np.isfinite(g)]
+    if P.size >= 2 and fin.size:
+        lo, hi = float(fin.min()), float(fin.max())
+        norm = TwoSlopeNorm(0.0, min(lo, -1e-12), max(hi, 1e-12))
+        mesh = ax2.pcolormesh(P, U, np.ma.masked_invalid(g), cmap="RdBu_r", norm=norm, shading="nearest")
+        fig.colorbar(mesh, ax=ax2, label="largest growth rate (1/s)")
+        if lo < 0 < hi:
+            ax2.contour(P, U, np.ma.masked_invalid(g), levels=[0.0], colors="k", linewidths=0.8)
+    elif fin.size:  # one value: the growth rate against speed
+        ax2.plot(np.full(U.size, P[0]), U, ".", color="C0")
+    ax2.plot(P, uf, "o", color="C3", ms=4)
+    ax2.set_ylabel("speed (m/s)")
+    ax2.set_xlabel(label)
+    fig.suptitle(_title(ds, f"flutter map in {p}"))
+    return fig
+
+
 # ------------------------------------------------------------------------------------------
 # gusts
 # ------------------------------------------------------------------------------------------
@@ -568,7 +614,9 @@ def plot_energy_balance(ds) -> Figure:
 def plot_result(ds, out_dir, t_start_s: float | None = None, t_end_s: float | None = None) -> list[Path]:
     """Write the PNGs that suit the result's analysis into ``out_dir`` and return their paths.
 
-    static: deformation_3d, strain; modal: modes; dynamic: tip_history, deformation_3d, gust (with
+    static: deformation_3d, strain; modal: modes; flutter: flutter; flutter_map: flutter_map
+    (flutter speed against the parameter and the growth-rate map); dynamic: tip_history,
+    deformation_3d, gust (with
     a gust), energy_balance (with the energy terms), storage (with a circuit network's capacitors)
     and, with electrical ports, voltage_history and rms_bars (over [t_start_s, t_end_s]). Warns when
     the result is marked incomplete.
@@ -607,6 +655,8 @@ def plot_result(ds, out_dir, t_start_s: float | None = None, t_end_s: float | No
         figs.append(("deformation_3d", plot_deformation_3d(ds, t_start_s=t_start_s)))
     elif kind == "flutter":
         figs = [("flutter", plot_flutter(ds))]
+    elif kind == "flutter_map":
+        figs = [("flutter_map", plot_flutter_map(ds))]
     elif kind == "frequency_response":
         return plot_frf_figures(ds, out)
     else:
