@@ -202,9 +202,9 @@ def case_reference_markdown() -> str:
 
 _HEAD = """# piezowing user guide
 
-piezowing reads a *case* (YAML), runs one analysis (static, modal, dynamic, frequency response
-or flutter) and writes an xarray Dataset to netCDF. This guide lists the commands and then every
-field of a case file.
+piezowing reads a *case* (YAML), runs one analysis (static, modal, dynamic, frequency response,
+flutter, flutter map or continuation) and writes an xarray Dataset to netCDF. This guide lists
+the commands and then every field of a case file.
 
 """
 
