@@ -867,6 +867,27 @@ class StepControl:
             raise ValueError("StepControl needs 0 < shrink < 1 < grow and 0 < safety <= 1")
 
 
+#: the error-controlled loop keeps its step while the controller's proposed factor lies in
+#: [STEP_KEEP_LOW, STEP_KEEP_HIGH] (the error estimate stays below 1 there: a factor of 0.9
+#: means an estimate of 0.9^-3 * safety^3 ~ 1.0 at the default safety)
+STEP_KEEP_LOW = 0.9
+STEP_KEEP_HIGH = 1.5
+#: the error-controlled loop's step sizes: first step x 2^(k / STEP_LEVELS_PER_OCTAVE), rounded
+#: down (a smaller step is as accurate), within [dt_min, dt_max]
+STEP_LEVELS_PER_OCTAVE = 4
+#: inverse tangents kept, one per recent step size (reused when a size recurs)
+STEP_TANGENTS_KEPT = 4
+#: Newton iterations beyond which a kept tangent is rebuilt at its next use
+STEP_TANGENT_REFRESH_ITERATIONS = 5
+
+
+@njit(cache=True, inline="always")
+def _step_level(h, h_ref, dt_min, dt_max):
+    """``h`` rounded down to a level ``h_ref 2^(k / STEP_LEVELS_PER_OCTAVE)``, within [dt_min, dt_max]."""
+    k = math.floor(STEP_LEVELS_PER_OCTAVE * math.log2(h / h_ref) + 1e-9)
+    return max(dt_min, min(dt_max, h_ref * 2.0 ** (k / STEP_LEVELS_PER_OCTAVE)))
+
+
 @njit(cache=True)
 def march_adaptive(settings, state, t, h, t_stop, tol, out, i_out, max_steps, sa):
     """Error-controlled steps from ``t`` with first step ``h`` until ``t_stop`` (or until the
@@ -904,9 +925,15 @@ def march_adaptive(settings, state, t, h, t_stop, tol, out, i_out, max_steps, sa
     steps = 0
     n_rej = 0
     n_iter_total = 0
-    h_tan = -1.0
+    # inverse tangents of the last few step sizes (the controller's steps are quantized to
+    # STEP_LEVELS_PER_OCTAVE levels per factor 2 from the first step, so the same sizes recur)
+    n_cache = STEP_TANGENTS_KEPT
+    cache_inv = np.zeros((n_cache, n, n))
+    cache_h = np.full(n_cache, -1.0)
+    cache_used = np.zeros(n_cache, dtype=np.int64)
+    cur = 0
+    h_ref = h
     S = np.zeros((n, n))
-    Sinv = np.zeros((n, n))
     work = np.empty((n, n))
     ws = evaluation_workspace(sa.layout.n_elements, x.shape[0])
     pw = np.zeros(7)  # the step's energy terms
@@ -925,22 +952,36 @@ def march_adaptive(settings, state, t, h, t_stop, tol, out, i_out, max_steps, sa
         at1 = ((1.0 - af) * a1 + af * a - am * at) / (1.0 - am)
         x1 = x + h * v + h * h * (0.5 - beta) * at + h * h * beta * at1
         v1 = v + h * (1.0 - gamma) * at + h * gamma * at1
-        if h_tan != h:
-            # n < 0: a run-time False (a literal would compile a second specialization)
-            evaluate_into(x1, v1, a1, t1, 1.0, sa, tangent_request(n, cx, cv, 1.0, n < 0), xscale, S, pw, ws)
-            if not inverse_into(S, Sinv, work):
-                return 1, steps, t, i_out, h, n_rej, n_iter_total
-            h_tan = h
+        if cache_h[cur] != h:
+            hit = -1
+            for k in range(n_cache):
+                if cache_h[k] == h:
+                    hit = k
+            if hit < 0:
+                # a new step size: its tangent, in the least recently used slot
+                hit = 0
+                for k in range(n_cache):
+                    if cache_used[k] < cache_used[hit]:
+                        hit = k
+                # n < 0: a run-time False (a literal would compile a second specialization)
+                evaluate_into(x1, v1, a1, t1, 1.0, sa, tangent_request(n, cx, cv, 1.0, n < 0), xscale, S, pw, ws)
+                if not inverse_into(S, cache_inv[hit], work):
+                    return 1, steps, t, i_out, h, n_rej, n_iter_total
+                cache_h[hit] = h
+            cur = hit
+        cache_used[cur] = steps + n_rej + 1
+        Sinv = cache_inv[cur]
         converged, its, _ = _newton(
             x1, v1, a1, t1, cx, cv, Sinv, atol, rtol, vref, max_iter, contraction, kappa, broyden, sa, ws
         )
         n_iter_total += its
+        if not converged or its > STEP_TANGENT_REFRESH_ITERATIONS:
+            cache_h[cur] = -1.0  # stale: rebuilt at its next use
         if not converged:
             n_rej += 1
-            h_tan = -1.0
             if h <= dt_min * (1 + 1e-12):
                 return 1, steps, t, i_out, h, n_rej, n_iter_total
-            h = max(h * shrink, dt_min)
+            h = _step_level(max(h * shrink, dt_min), h_ref, dt_min, dt_max)
             continue
         at_new = ((1.0 - af) * a1 + af * a - am * at) / (1.0 - am)
         est = 0.0
@@ -953,7 +994,7 @@ def march_adaptive(settings, state, t, h, t_stop, tol, out, i_out, max_steps, sa
         fac = min(grow, max(shrink, fac))
         if est > 1.0 and h > dt_min * (1 + 1e-12):
             n_rej += 1
-            h = max(h * fac, dt_min)
+            h = _step_level(max(h * fac, dt_min), h_ref, dt_min, dt_max)
             continue
         at[:] = at_new
         x[:] = x1
@@ -986,5 +1027,8 @@ def march_adaptive(settings, state, t, h, t_stop, tol, out, i_out, max_steps, sa
             pw,
             Qw,
         )
-        h = max(dt_min, min(dt_max, h * fac))
+        # the step is kept while the proposed change is small: a new step size costs a new
+        # tangent and its factorization (dense, n^3), a kept one reuses them
+        if fac < STEP_KEEP_LOW or fac > STEP_KEEP_HIGH:
+            h = _step_level(h * fac, h_ref, dt_min, dt_max)
     return 0, steps, t, i_out, h, n_rej, n_iter_total
