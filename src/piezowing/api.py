@@ -8,10 +8,10 @@ from pathlib import Path
 import xarray as xr
 
 from .build import _build_model
-from .case import Case, CaseError, load_case, revalidate, steady_state_period_s  # noqa: F401  (load_case re-exported)
+from .case import Case, CaseError, FlutterMapAnalysis, load_case, revalidate, steady_state_period_s  # noqa: F401  (load_case re-exported)
 from .results import check_energy_balance, dynamic_dataset, modal_dataset, static_dataset
 from .solvers.common import SolverError
-from .solvers.dynamic import SteadyState, simulate
+from .solvers.dynamic import SteadyState, resample, simulate
 from .solvers.genalpha import GeneralizedAlpha, StepControl
 from .solvers.modal import solve_modal
 from .solvers.static import StaticSettings, solve_static
@@ -86,10 +86,10 @@ def run(case: Case | str | Path | dict, progress=None) -> xr.Dataset:
             warnings.warn(f"static equilibrium: {st.note}", UnstableEquilibriumWarning, stacklevel=2)
         check_limits(ds)
         return ds
+    if isinstance(an, FlutterMapAnalysis):  # (a flutter analysis with a parameter: tested first)
+        return _run_flutter_map(case)
     if an.kind == "flutter":
         return _run_flutter(case)
-    if an.kind == "flutter_map":
-        return _run_flutter_map(case)
     if an.kind == "continuation":
         return _run_continuation(case, model, progress)
     lay = model.layout
@@ -150,6 +150,8 @@ def run(case: Case | str | Path | dict, progress=None) -> xr.Dataset:
         if steady is not None and str(err).startswith("steady state:"):
             raise CaseError(f"analysis.steady_state: {str(err).removeprefix('steady state: ')}") from None
         raise
+    if an.step_control is not None and an.step_control.output_interval_s is not None:
+        res = resample(res, an.step_control.output_interval_s)
     ds = dynamic_dataset(case, model, res)
     check_energy_balance(ds)
     check_limits(ds)

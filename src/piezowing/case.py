@@ -1494,6 +1494,13 @@ class StepControlOptions(_Strict):
     atol_strain: float = Field(1e-7, gt=0, allow_inf_nan=False, description="absolute local-error tolerance on strains")
     dt_min_s: float = Field(1e-7, gt=0, allow_inf_nan=False, description="smallest step (s)")
     dt_max_s: float = Field(1e-1, gt=0, allow_inf_nan=False, description="largest step (s)")
+    output_interval_s: float | None = Field(
+        None,
+        gt=0,
+        allow_inf_nan=False,
+        description="store the output every this many seconds, interpolated between the accepted steps "
+        "(cubic Hermite in the coordinates and rates); none: every accepted step",
+    )
 
     @model_validator(mode="after")
     def _range(self):
@@ -1539,7 +1546,9 @@ class DynamicAnalysis(_Strict):
         description="Newton iteration of the implicit steps (the solver's own settings type)",
     )
     step_control: StepControlOptions | None = Field(
-        None, description="error-controlled step; every accepted step is stored (output_every ignored)"
+        None,
+        description="error-controlled step; the accepted steps are stored, or their interpolation every "
+        "step_control.output_interval_s (output_every ignored)",
     )
     steady_state: SteadyStateOptions | None = Field(
         None, description="stop at a periodic steady state (t_end_s is then the longest run); fixed step only"

@@ -101,6 +101,55 @@ class DynamicResult:
         return self.status == 0
 
 
+def resample(res: DynamicResult, interval_s: float) -> DynamicResult:
+    """The stored states of an error-controlled run on the regular grid ``t0 + k interval_s``
+    (and its last time), interpolated between the accepted steps around each sample: the
+    coordinates by cubic Hermite interpolation in ``X`` with the rates ``V`` as its slopes, the
+    rates likewise with the accelerations, the accelerations and the energy columns linearly
+    (the balance, linear in the columns, then holds at the samples as at the steps: the
+    interpolation of the steps' residuals). The interpolation's error is O(h^4) in ``X`` and
+    ``V`` for the steps' size ``h``, below the O(h^2) of the steps themselves."""
+    if not interval_s > 0:
+        raise ValueError(f"resample: the interval must be positive, got {interval_s!r}")
+    t = res.t
+    if t.size < 2:
+        return res
+    n_reg = int(np.floor((t[-1] - t[0]) / interval_s * (1 + 1e-12))) + 1
+    ts = t[0] + interval_s * np.arange(n_reg)
+    if t[-1] - ts[-1] > 1e-9 * interval_s:
+        ts = np.append(ts, t[-1])  # the last accepted step (the end, or where the run stopped)
+    ts[-1] = min(ts[-1], t[-1])
+    j = np.clip(np.searchsorted(t, ts, side="right") - 1, 0, t.size - 2)
+    h = (t[j + 1] - t[j])[:, None]
+    s_ = ((ts - t[j]) / h[:, 0])[:, None]
+    h00 = 2 * s_**3 - 3 * s_**2 + 1
+    h10 = s_**3 - 2 * s_**2 + s_
+    h01 = -2 * s_**3 + 3 * s_**2
+    h11 = s_**3 - s_**2
+
+    def hermite(y, dy):
+        return h00 * y[j] + h10 * h * dy[j] + h01 * y[j + 1] + h11 * h * dy[j + 1]
+
+    def linear(y):
+        return (1 - s_) * y[j] + s_ * y[j + 1]
+
+    return DynamicResult(
+        ts,
+        hermite(res.x, res.v),
+        hermite(res.v, res.a),
+        linear(res.a),
+        linear(res.energy),
+        res.status,
+        res.message,
+        res.wall_s,
+        res.steps,
+        res.tangent_refreshes,
+        res.newton_iterations,
+        res.signal,
+        res.steady,
+    )
+
+
 def consistent_acceleration(sa: SystemArrays, x0, v0, t0=0.0) -> np.ndarray:
     """Solve r(x0, v0, a0) = 0 for a0 (rows without inertia, e.g. prescribed ports, give a0 = 0;
     with a circuit network, the least-squares a0 of smallest norm)."""
