@@ -57,8 +57,19 @@ def as_case(case: Case | str | Path | dict) -> Case:
     )
 
 
-def run(case: Case | str | Path | dict, progress=None) -> xr.Dataset:
+def run(
+    case: Case | str | Path | dict,
+    progress=None,
+    checkpoint=None,
+    checkpoint_every_s: float = 10.0,
+    resume: dict | None = None,
+) -> xr.Dataset:
     """Run the case's analysis and return its results as an ``xarray.Dataset``.
+
+    A dynamic analysis at a fixed step may be checkpointed and resumed:
+    ``checkpoint(snapshot)`` is called every ``checkpoint_every_s`` seconds of wall time with
+    the run's whole state, and ``resume=snapshot`` goes on from one (see
+    :func:`piezowing.solvers.dynamic.simulate`; the command line's ``run --resume``).
 
     ``case``: a :class:`Case`, a built-in case name, a path to a YAML case file or a dict of case
     fields (see :func:`as_case`; a Case is validated again before it runs). Raises
@@ -67,6 +78,8 @@ def run(case: Case | str | Path | dict, progress=None) -> xr.Dataset:
     ``attrs['complete'] == 0`` and the reason in ``attrs['status']``.
     """
     case = as_case(case)
+    if resume is not None and case.analysis.kind != "dynamic":
+        raise ValueError(f"resume: only a dynamic analysis can be resumed, this case's is {case.analysis.kind}")
     if case.analysis.kind == "frequency_response":
         return _run_frequency_response(case)
     model = _build_model(case)
@@ -145,6 +158,9 @@ def run(case: Case | str | Path | dict, progress=None) -> xr.Dataset:
                 dt_max_s=an.step_control.dt_max_s,
             ),
             steady_state=steady,
+            checkpoint=checkpoint,
+            checkpoint_every_s=checkpoint_every_s,
+            resume=resume,
         )
     except ValueError as err:
         if steady is not None and str(err).startswith("steady state:"):

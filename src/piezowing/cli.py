@@ -105,6 +105,61 @@ def _check_output(path: Path, case: str | None = None) -> Path:
     return check_output_file(path, inputs=[case] if case is not None else [], what="-o/--output")
 
 
+def _checkpointing(case, output: Path, resume: bool, every_s: float):
+    """(path, snapshot to resume from or None, checkpoint writer or None) of a ``run``: a dynamic
+    run at a fixed step writes ``OUTPUT.checkpoint.npz`` (atomically) every ``every_s`` seconds
+    of wall time, tagged with the case's YAML text; ``--resume`` reads it back, after checking
+    that it is this case's (exit 2 otherwise)."""
+    import hashlib
+    import io
+    import math
+
+    import numpy as np
+
+    from .case import case_to_yaml
+    from .output import write_atomic
+
+    an = case.analysis
+    fixed = an.kind == "dynamic" and an.step_control is None and an.steady_state is None
+    if not (every_s >= 0 and math.isfinite(every_s)):
+        typer.echo(f"error: --checkpoint-every: must be a finite number of seconds >= 0, got {every_s}", err=True)
+        raise typer.Exit(EXIT_BAD_INPUT)
+    path = output.with_name(output.name + ".checkpoint.npz")
+    tag = np.frombuffer(hashlib.sha1(case_to_yaml(case).encode()).hexdigest().encode(), dtype=np.uint8)
+    snapshot = None
+    if resume:
+        if not fixed:
+            typer.echo(
+                "error: --resume: only a dynamic analysis at a fixed step (no step_control, no steady_state) "
+                "can be resumed",
+                err=True,
+            )
+            raise typer.Exit(EXIT_BAD_INPUT)
+        if not path.exists():
+            typer.echo(f"error: --resume: no checkpoint {path} to resume from", err=True)
+            raise typer.Exit(EXIT_BAD_INPUT)
+        try:
+            with np.load(path) as f:
+                snapshot = {k: f[k] for k in f.files}
+        except (OSError, ValueError) as err:
+            typer.echo(f"error: --resume: the checkpoint {path} cannot be read ({err})", err=True)
+            raise typer.Exit(EXIT_BAD_INPUT)
+        if not np.array_equal(snapshot.pop("case_sha1", np.zeros(0, np.uint8)), tag):
+            typer.echo(
+                f"error: --resume: the checkpoint {path} is of another case (or another version of it)", err=True
+            )
+            raise typer.Exit(EXIT_BAD_INPUT)
+    if not fixed or every_s == 0:
+        return (path if resume else None), snapshot, None
+
+    def write(snap: dict) -> None:
+        buf = io.BytesIO()
+        np.savez(buf, case_sha1=tag, **snap)
+        write_atomic(path, buf.getbuffer())
+
+    return path, snapshot, write
+
+
 def _save(ds, output: Path) -> None:
     """Write a result atomically, or exit 1 saying that any previous file is unchanged."""
     from . import results
@@ -188,6 +243,17 @@ def run(
     output: Path = typer.Option(
         Path("out.nc"), "-o", "--output", help="netCDF file to write (.nc; folders are created)"
     ),
+    resume: bool = typer.Option(
+        False,
+        "--resume",
+        help="go on from the checkpoint OUTPUT.checkpoint.npz a killed or stopped dynamic run left",
+    ),
+    checkpoint_every: float = typer.Option(
+        10.0,
+        "--checkpoint-every",
+        metavar="SECONDS",
+        help="a dynamic run (fixed step) writes OUTPUT.checkpoint.npz this often (wall time; 0: never)",
+    ),
     quiet: bool = typer.Option(
         False, "--quiet", "-q", help="no progress bar or summary (errors and warnings still go to stderr)"
     ),
@@ -201,7 +267,9 @@ def run(
     the last accepted step, is still written, with attrs complete = 0 and the reason in attrs
     status; so is a flutter sweep that stops early (the speeds computed, or the bracket of a
     refinement cut short). A run whose energy balance does not close is flagged (attrs energy_balance_ok = 0,
-    a warning; exit 1 when the residual exceeds half the energy exchanged).
+    a warning; exit 1 when its measure exceeds 0.25). A dynamic run at a fixed step writes
+    OUTPUT.checkpoint.npz every --checkpoint-every seconds of wall time; after a kill,
+    --resume goes on from it to the result the uninterrupted run gives.
 
     Exit codes: 0 done, 2 bad input, 1 failed or incomplete solve, 128 + N stopped by signal N
     (130 Ctrl-C, 143 SIGTERM, 129 SIGHUP).
@@ -214,16 +282,20 @@ def run(
     c = _load(case)
     output = _check_output(output, case)
     t_end = getattr(c.analysis, "t_end_s", 0.0)
+    ckpt_path, snapshot, ckpt = _checkpointing(c, output, resume, checkpoint_every)
     prog, cb = _progress_factory(quiet or c.analysis.kind != "dynamic", t_end)
     # a signal before the time loop raises (nothing computed); from the loop on it is held and
     # the loop stops at its next chunk, keeping what it computed, until the result is written
     with stop_requests(defer=False, latch=True) as stop:
         try:
+            kw = {}
+            if ckpt is not None or snapshot is not None:  # a dynamic run at a fixed step
+                kw = dict(checkpoint=ckpt, checkpoint_every_s=checkpoint_every, resume=snapshot)
             if prog is not None:
                 with prog:
-                    ds = api.run(c, progress=cb)
+                    ds = api.run(c, progress=cb, **kw)
             else:
-                ds = api.run(c)
+                ds = api.run(c, **kw)
         except SolverError as err:
             typer.echo(f"error: solve failed: {err}", err=True)
             if err.partial is not None:
@@ -234,6 +306,8 @@ def run(
             raise typer.Exit(EXIT_BAD_INPUT)
         stop.defer = True  # the result exists: from here on a signal never loses it
         _save(ds, output)
+        if ckpt_path is not None and int(ds.attrs.get("complete", 1)):
+            ckpt_path.unlink(missing_ok=True)  # done: nothing to resume
     if not quiet:
         _summary(ds, output)
     if ds.attrs.get("analysis") == "flutter" and not ds.attrs.get("complete", 1):

@@ -307,6 +307,13 @@ energy balance that is mostly residual; 128 + N stopped by signal N (130 Ctrl-C,
   the reason in `attrs status` and the signal in `attrs stop_signal`. A flutter sweep keeps
   the speeds computed so far the same way. Further signals during the write are held until
   the file is complete. A signal before anything was computed ends the process with one line.
+- **Resuming after a kill**: a dynamic run at a fixed step writes `OUTPUT.checkpoint.npz` (its
+  whole state, atomically) every `--checkpoint-every` seconds of wall time (default 10; 0:
+  never) and when a signal stops it. After a kill, even SIGKILL or a power cut, `piezowing run
+  CASE -o OUTPUT --resume` goes on from the checkpoint and writes the file the uninterrupted run
+  writes (the same chunks and the same arithmetic; checked to 1e-12 after a SIGKILL). The
+  checkpoint is tagged with the case, so a changed case is refused (exit 2), and a completed
+  run removes it.
 - **Incomplete results are announced**: `rms`, `plot`, `vtk` and the Python readers
   (`piezowing.results.load`, `rms`, `plot_result`, `write_vtk_series`) warn when a result is
   marked incomplete.

@@ -101,6 +101,30 @@ class DynamicResult:
         return self.status == 0
 
 
+def _snapshot(state, tangent, out, i_out, done, n_ref, n_it, n_steps) -> dict:
+    """The whole state of a fixed-step run after a chunk (see :func:`simulate`'s ``checkpoint``)."""
+    snap = {f"state.{k}": np.array(v) for k, v in state._asdict().items()}
+    snap.update({f"tangent.{k}": np.array(v) for k, v in tangent._asdict().items()})
+    snap.update({f"out.{k}": np.array(v[:i_out]) for k, v in out._asdict().items()})
+    snap["counters"] = np.array([i_out, done, n_ref, n_it, n_steps], dtype=np.int64)
+    return snap
+
+
+def _restore(snap: dict, state, tangent, out, n_steps: int):
+    """Fill the run's arrays from a snapshot of :func:`_snapshot`; returns (i_out, done, n_ref, n_it)."""
+    i_out, done, n_ref, n_it, n_total = (int(c) for c in snap["counters"])
+    if n_total != n_steps:
+        raise ValueError(f"the checkpoint is of a run of {n_total} steps, this one has {n_steps}")
+    for prefix, group in (("state", state), ("tangent", tangent), ("out", out)):
+        for k, arr in group._asdict().items():
+            saved = snap.get(f"{prefix}.{k}")
+            dest = arr[: saved.shape[0]] if prefix == "out" and saved is not None else arr
+            if saved is None or saved.shape != dest.shape or saved.dtype != dest.dtype:
+                raise ValueError(f"the checkpoint does not match the model ({prefix}.{k})")
+            dest[...] = saved
+    return i_out, done, n_ref, n_it
+
+
 def resample(res: DynamicResult, interval_s: float) -> DynamicResult:
     """The stored states of an error-controlled run on the regular grid ``t0 + k interval_s``
     (and its last time), interpolated between the accepted steps around each sample: the
@@ -207,8 +231,17 @@ def simulate(
     step_control: StepControl | None = None,
     energy: bool = True,
     steady_state: SteadyState | None = None,
+    checkpoint=None,
+    checkpoint_every_s: float = 10.0,
+    resume: dict | None = None,
 ) -> DynamicResult:
     """Integrate from (x0, v0) at t0 to t_end. ``progress(t, steps_per_s, done, total)`` is called per chunk.
+
+    ``checkpoint(snapshot)`` (fixed step, no steady-state check) is called after a chunk at most
+    every ``checkpoint_every_s`` seconds of wall time with the whole state of the run (a dict of
+    arrays: the loop's state and stored tangent, the rows stored so far, the counters); a run
+    given such a snapshot as ``resume`` goes on from it and ends with the result the uninterrupted
+    run has (the same chunks, the same arithmetic).
 
     ``energy=False`` (fixed step only) skips the energy accounting: ``energy`` is then all NaN,
     and each step saves the evaluation of the energy terms (about 13 us of ~35 us per step at small
@@ -225,6 +258,8 @@ def simulate(
     """
     if step_control is not None and steady_state is not None:
         raise ValueError("the steady-state check needs a fixed step (no step_control)")
+    if (checkpoint is not None or resume is not None) and (step_control is not None or steady_state is not None):
+        raise ValueError("checkpoints and resuming need a fixed step without a steady-state check")
     if step_control is not None:
         if not energy:
             raise ValueError("energy=False is available for fixed steps only")
@@ -303,6 +338,11 @@ def simulate(
             check = _SteadyCheck(steady_state, sa, t0_s, h, output_every)
             # chunks of whole cycles (rounded up to whole output samples): the check runs per chunk
             chunk_steps = check.steps_per_cycle
+        if resume is not None:
+            i_out, done, n_ref, n_it = _restore(resume, state, tangent, out, n_steps)
+            first = False
+            t = t0_s + done * h
+        last_checkpoint = time.perf_counter()
         try:
             chunk = (
                 max(1, -(-chunk_steps // output_every)) * output_every
@@ -335,7 +375,14 @@ def simulate(
                     break
                 if stop.requested and done < n_steps:  # (a request in the last chunk: complete)
                     status = 3
+                    if checkpoint is not None:  # where a resumed run goes on from
+                        checkpoint(_snapshot(state, tangent, out, i_out, done, n_ref, n_it, n_steps))
                     break
+                if checkpoint is not None and done < n_steps:
+                    now = time.perf_counter()
+                    if now - last_checkpoint >= checkpoint_every_s:
+                        checkpoint(_snapshot(state, tangent, out, i_out, done, n_ref, n_it, n_steps))
+                        last_checkpoint = now
         except KeyboardInterrupt:  # a handler of the caller's raised: the chunk's rows are kept
             status = 3
             filled = np.nonzero(out_t[1:] > out_t[0])[0]
