@@ -297,7 +297,7 @@ def _checker(arg_types):
             else:  # the model's arrays: typed once per object, and once per structure
                 hit = seen.get(id(x))
                 if hit is None or hit[0] is not x:
-                    fp = _fingerprint(x)
+                    fp = _model_fingerprint(x)
                     ok = typed.get(fp)
                     if ok is None:
                         import numba
@@ -317,6 +317,22 @@ def _checker(arg_types):
         return True
 
     return check
+
+
+#: fingerprints of recently checked models, by object (every entry checks the same model)
+_FINGERPRINTS: dict = {}
+
+
+def _model_fingerprint(x):
+    """:func:`_fingerprint` of a model, computed once per object for all the entries."""
+    hit = _FINGERPRINTS.get(id(x))
+    if hit is not None and hit[0] is x:
+        return hit[1]
+    fp = _fingerprint(x)
+    if len(_FINGERPRINTS) > 64:
+        _FINGERPRINTS.clear()
+    _FINGERPRINTS[id(x)] = (x, fp)
+    return fp
 
 
 def _fingerprint(x):
