@@ -45,6 +45,8 @@ class NetElement:
     par: tuple = ()
     port: int = -1
     signal: Signal | None = None
+    control: str | None = None  # switch: the harvester or current source whose current zero closes it
+    opens_on: str | None = None  # switch: the element whose voltage zero opens it (None: its own current zero)
 
 
 @dataclass
@@ -273,6 +275,25 @@ class ModelBuilder:
                     )
                 pt.kind = PORT_CIRCUIT
             graph.append((el.name, net.ELEMENT_KINDS[el.kind], idx[0], idx[1]))
+        kinds = {el.name: el.kind for el in elements}
+        for el in elements:
+            if el.kind != "switch":
+                continue
+            if el.control is None:
+                raise net.NetworkError(
+                    f"network {name!r}, element {el.name!r}: a switch needs its control (the harvester or "
+                    f"current source whose current zero closes it)"
+                )
+            if kinds.get(el.control) not in ("harvester", "current_source"):
+                what = "is not an element of the network" if el.control not in kinds else f"is a {kinds[el.control]}"
+                raise net.NetworkError(
+                    f"network {name!r}, element {el.name!r}: its control {el.control!r} {what}; it must "
+                    f"name a harvester or a current source of the network"
+                )
+            if el.opens_on is not None and el.opens_on not in kinds:
+                raise net.NetworkError(
+                    f"network {name!r}, element {el.name!r}: opens_on {el.opens_on!r} is not an element of the network"
+                )
         net.check_topology(name, nodes, graph)
         cons = [
             (el.name, a, b, float(el.par[1]) if el.kind == "capacitor" else 0.0)
@@ -392,6 +413,9 @@ class ModelBuilder:
             el_ref=i64([]),
             el_par=np.zeros((0, 4)),
             node_v0=np.zeros(0),
+            sw_state=np.zeros(0),
+            sw_log=np.zeros((0, 3)),
+            sw_count=np.zeros(1, dtype=np.int64),
         )
         circuit = circuit._replace(**_network_arrays(self.networks))
         n_node = sum(len(nw[1]) for nw in self.networks)
@@ -418,6 +442,7 @@ _PAR_NAMES = {
     "constant_power_load": ("power_W", "cutoff_V", "smoothing_V"),
     "harvester": (),
     "current_source": (),
+    "switch": ("on_resistance_ohm", "off_conductance_S"),
 }
 #: per kind and parameter: (lower bound, bound included)
 _PAR_BOUNDS = {
@@ -458,6 +483,13 @@ def _check_element_par(name, el) -> None:
         raise net.NetworkError(
             f"network {name!r}, element {el.name!r}: smoothing_V ({el.par[2]:g}) must be below cutoff_V ({el.par[1]:g})"
         )
+    if el.kind == "switch" and not el.par[1] > 0:
+        raise net.NetworkError(
+            f"network {name!r}, element {el.name!r}: off_conductance_S must be > 0 (an open switch "
+            f"leaks, which keeps the nodes behind it on a DC path to ground), got {el.par[1]!r}"
+        )
+    if el.kind != "switch" and (el.control is not None or el.opens_on is not None):
+        raise net.NetworkError(f"network {name!r}, element {el.name!r}: only a switch takes a control")
     if el.kind == "current_source" and el.signal is None:
         raise net.NetworkError(f"network {name!r}, element {el.name!r}: a current source needs its current signal")
 
@@ -468,15 +500,22 @@ def _network_arrays(networks) -> dict:
     v0 = []
     n_ind = 0
     off = 0
+    k0 = 0
     for _, nodes, elements, graph, e0, sig in networks:
+        names = {el.name: k0 + i for i, el in enumerate(elements)}
+        k0 += len(elements)
         for el, (_, k, a, b), s in zip(elements, graph, sig):
             kind.append(k)
             ea.append(a + off if a >= 0 else -1)
             eb.append(b + off if b >= 0 else -1)
             row = np.zeros(4)
             row[: len(el.par)] = el.par
+            if k == net.EL_SWITCH:
+                row[2] = names[el.opens_on] if el.opens_on is not None else -1
             par.append(row)
-            if k == net.EL_INDUCTOR:
+            if k == net.EL_SWITCH:
+                ref.append(names[el.control])
+            elif k == net.EL_INDUCTOR:
                 ref.append(n_ind)
                 n_ind += 1
             elif k == net.EL_PORT:
@@ -495,6 +534,9 @@ def _network_arrays(networks) -> dict:
         el_ref=i64(ref),
         el_par=np.asarray(par, float).reshape(-1, 4),
         node_v0=np.asarray(v0, float),
+        sw_state=np.zeros(len(kind)),
+        sw_log=np.zeros((net.SWITCH_LOG_ROWS if net.EL_SWITCH in kind else 0, 3)),
+        sw_count=np.zeros(1, dtype=np.int64),
     )
 
 

@@ -21,7 +21,28 @@ from ``a`` through the element to ``b``. The rows, with ``lf`` the load factor:
 
 Element parameters ``el_par[k]`` (SI): resistor ``[R]``; capacitor ``[C, u0]`` (initial voltage);
 inductor ``[L]``; diode ``[V_f, R_on, G_off, V_s]``; constant-power load ``[P, V_cut, V_w]``;
-port and current source none.
+switch ``[R_on, G_off, k_open]``; port and current source none.
+
+**Switch** (an ideal switch with a conductance per state): ``i_S = G(s) u`` with
+``G(1) = 1 / R_on`` (closed) and ``G(0) = G_off`` (open), ``s`` its discrete state
+``circuit.sw_state[k]``. The state is the step loop's, not Newton's: within a step ``G`` is a
+constant, and the loop changes ``s`` only at a located switching instant
+(:func:`switch_control`, :func:`switch_event_fraction`; :func:`piezowing.solvers.genalpha._march`
+splits the step there). The control law (``el_ref[k]``: the element it watches):
+
+* an open switch closes when the source current of element ``el_ref[k]`` (a harvester port's
+  piezoelectric current ``B_p . epsdot``, or a current source's ``lf I(t)``) changes sign: an
+  extremum of that source's charge, i.e. of the strain (the displacement) that drives it, and
+  of an open-circuit port's voltage;
+* a closed switch opens when, with ``k_open < 0``, its own current changes sign (after half an
+  electrical oscillation of an L-C loop: SSHI), or, with ``k_open >= 0``, when the voltage
+  across element ``k_open`` changes sign (the inductor of an SECE flyback: its current is
+  then at its peak and the port's energy is in the inductor).
+
+A switch in the state it just entered is not watched until the next step (its control value at
+the switching instant is zero by construction). The events of a run are logged in
+``circuit.sw_log`` (time, element, new state; ``circuit.sw_count[0]`` of them), from which the
+results rebuild each stored state's switch states.
 
 **Diode** (a regularized ideal diode: piecewise linear with a rounded corner):
 
@@ -65,6 +86,7 @@ EL_DIODE = 3
 EL_PORT = 4
 EL_CURRENT = 5
 EL_CONSTANT_POWER = 6
+EL_SWITCH = 7
 
 #: the element kinds by name (case files, results)
 ELEMENT_KINDS = {
@@ -75,11 +97,17 @@ ELEMENT_KINDS = {
     "harvester": EL_PORT,
     "current_source": EL_CURRENT,
     "constant_power_load": EL_CONSTANT_POWER,
+    "switch": EL_SWITCH,
 }
 #: kinds whose current is a nonlinear function of their voltage (linear analyses cannot take them)
 NONLINEAR_KINDS = (EL_DIODE, EL_CONSTANT_POWER)
-#: kinds that conduct at DC (a path of these must join every node to ground)
-DC_KINDS = (EL_RESISTOR, EL_INDUCTOR, EL_DIODE, EL_CONSTANT_POWER)
+#: kinds whose conductance a control law switches in time (linear analyses cannot take them)
+SWITCHING_KINDS = (EL_SWITCH,)
+#: kinds that conduct at DC (a path of these must join every node to ground; a switch's
+#: ``G_off > 0`` conducts while it is open)
+DC_KINDS = (EL_RESISTOR, EL_INDUCTOR, EL_DIODE, EL_CONSTANT_POWER, EL_SWITCH)
+#: rows of a switching model's event log (``circuit.sw_log``); a run with more events logs the first
+SWITCH_LOG_ROWS = 1 << 16
 
 #: time constant of the port rows of a network (s), as the prescribed-voltage rows
 TAU_PORT_S = 1.0e-3
@@ -108,6 +136,12 @@ def constant_power_current(u, p, vcut, vw):
     s = x * x * (3.0 - 2.0 * x)
     ds = 6.0 * x * (1.0 - x) / (2.0 * vw)
     return p * s / u, p * (ds / u - s / (u * u))
+
+
+@njit(cache=True, inline="always")
+def switch_conductance(ron, goff, s):
+    """The switch's conductance (S) in state ``s`` (1 closed, 0 open)."""
+    return 1.0 / ron if s > 0.5 else goff
 
 
 @njit(cache=True, inline="always")
@@ -142,6 +176,8 @@ def element_current(k, t, lf, v, a, circuit, signals, layout):
     if kind == EL_CONSTANT_POWER:
         i, _ = constant_power_current(u, par[0], par[1], par[2])
         return i
+    if kind == EL_SWITCH:
+        return switch_conductance(par[0], par[1], circuit.sw_state[k]) * u
     if kind == EL_CURRENT:
         return -lf * _signal(circuit.el_ref[k], t, signals)
     # harvester port: its piezoelectric current and its capacitance's
@@ -151,6 +187,67 @@ def element_current(k, t, lf, v, a, circuit, signals, layout):
     for j in range(layout.n_strain):
         i += Bp[j] * v[j]
     return i
+
+
+@njit(cache=True)
+def source_current(k, t, lf, v, circuit, signals, layout):
+    """The source current (A) of element ``k``: a harvester port's piezoelectric current
+    ``B_p . epsdot`` or a current source's ``lf I(t)`` (the current it drives into its node ``a``)."""
+    if circuit.el_kind[k] == EL_CURRENT:
+        return lf * _signal(circuit.el_ref[k], t, signals)
+    Bp = circuit.port_B[circuit.el_ref[k]]
+    i = 0.0
+    for j in range(layout.n_strain):
+        i += Bp[j] * v[j]
+    return -i
+
+
+@njit(cache=True)
+def switch_control(k, t, lf, v, a, circuit, signals, layout):
+    """The control value of switch ``k`` whose change of sign switches it (module docstring):
+    open, the source current of the element it watches; closed, its own current or the voltage
+    across its opening element."""
+    if circuit.sw_state[k] < 0.5:
+        return source_current(circuit.el_ref[k], t, lf, v, circuit, signals, layout)
+    ko = int(circuit.el_par[k, 2])
+    if ko < 0:
+        return element_current(k, t, lf, v, a, circuit, signals, layout)
+    n0 = layout.node_start
+    return _node_v(v, n0, circuit.el_a[ko]) - _node_v(v, n0, circuit.el_b[ko])
+
+
+@njit(cache=True)
+def switch_event_fraction(t0, v0, a0, t1, v1, a1, circuit, signals, layout, armed):
+    """(theta, k): the earliest switching instant ``t0 + theta (t1 - t0)`` within a step from
+    (``t0``, ``v0``, ``a0``) to (``t1``, ``v1``, ``a1``) and its switch, located by the secant of
+    the control values at the two ends, ``theta = g0 / (g0 - g1)``; (2.0, -1) if no armed switch
+    (``armed[k] != 0``) changes sign."""
+    best = 2.0
+    kb = -1
+    for k in range(circuit.el_kind.shape[0]):
+        if circuit.el_kind[k] != EL_SWITCH or armed[k] == 0:
+            continue
+        g0 = switch_control(k, t0, 1.0, v0, a0, circuit, signals, layout)
+        g1 = switch_control(k, t1, 1.0, v1, a1, circuit, signals, layout)
+        if (g0 > 0.0 and g1 <= 0.0) or (g0 < 0.0 and g1 >= 0.0):
+            th = g0 / (g0 - g1)
+            if th < best:
+                best = th
+                kb = k
+    return best, kb
+
+
+@njit(cache=True)
+def switch_toggle(k, t, circuit):
+    """Switch ``k`` to its other state at time ``t`` and log the event."""
+    s = 0.0 if circuit.sw_state[k] > 0.5 else 1.0
+    circuit.sw_state[k] = s
+    m = circuit.sw_count[0]
+    if m < circuit.sw_log.shape[0]:
+        circuit.sw_log[m, 0] = t
+        circuit.sw_log[m, 1] = k
+        circuit.sw_log[m, 2] = s
+    circuit.sw_count[0] = m + 1
 
 
 @njit(cache=True, no_cpython_wrapper=True, no_cfunc_wrapper=True)
@@ -182,7 +279,7 @@ def network_rows_into(t, lf, v, a, circuit, signals, layout, r):
 
 @njit(cache=True, no_cpython_wrapper=True, no_cfunc_wrapper=True)
 def network_energy_powers(t, lf, v, a, circuit, signals, layout):
-    """(stored energy, power absorbed by resistors, diodes and loads, power delivered by current
+    """(stored energy, power absorbed by resistors, diodes, switches and loads, power delivered by current
     sources) of the networks' elements (the ports' terms are the port rows')."""
     n0 = layout.node_start
     E = 0.0
@@ -211,7 +308,7 @@ def network_work_forces_into(t, lf, v, a, circuit, signals, layout, Q):
     each element's current split by the energy it exchanges: ``Q[0]`` capacitors and the ports'
     capacitance currents (stored), ``Q[1]`` the inductors' currents on the node rows and
     ``-u`` on the inductor rows, and the ports' piezoelectric currents ``B_p . epsdot``
-    (coupling), ``Q[3]`` resistors, diodes and constant-power loads (absorbed), ``Q[5]`` current
+    (coupling), ``Q[3]`` resistors, diodes, switches and constant-power loads (absorbed), ``Q[5]`` current
     sources; ``Q[0]`` of an inductor row is ``L di/dt``. The rows' sum is
     :func:`network_rows_into`'s residual of those rows."""
     n0 = layout.node_start

@@ -17,6 +17,7 @@ from ..interrupts import SIGINT, stop_requests
 from ..kernels import march, march_adaptive, mass_columns, nodal_states, powers, residual, signal, tangent_fd_into
 from ..model.parameters import SystemArrays
 from ..piezo.circuits import PORT_PRESCRIBED
+from ..piezo.network import EL_SWITCH
 from ..system import step_mass_rows
 from .common import SolverError, block_scales, rate_atol, single_thread_blas
 from .genalpha import (
@@ -136,6 +137,13 @@ def _initial_state(sa: SystemArrays, x0, v0, t0_s: float):
     return x, v
 
 
+def _reset_switches(sa: SystemArrays) -> None:
+    """Start a run with every switch open and an empty event log (the loop changes them)."""
+    if sa.circuit.sw_state.shape[0]:
+        sa.circuit.sw_state[:] = 0.0
+        sa.circuit.sw_count[0] = 0
+
+
 def simulate(
     sa: SystemArrays,
     x0: np.ndarray,
@@ -168,7 +176,13 @@ def simulate(
     """
     if step_control is not None and steady_state is not None:
         raise ValueError("the steady-state check needs a fixed step (no step_control)")
+    _reset_switches(sa)
     if step_control is not None:
+        if np.any(sa.circuit.el_kind == EL_SWITCH):
+            raise ValueError(
+                "a circuit network with switches needs a fixed step (no step_control): the fixed-step "
+                "loop locates the switching instants within its steps"
+            )
         if not energy:
             raise ValueError("energy=False is available for fixed steps only")
         return _simulate_adaptive(sa, x0, v0, t_end_s, integrator, newton, step_control, t0_s, progress)

@@ -31,7 +31,7 @@ import numpy as np
 from .._jit import njit
 
 from ..piezo.circuits import PORT_CIRCUIT
-from ..piezo.network import EL_CONSTANT_POWER, EL_DIODE
+from ..piezo.network import EL_CONSTANT_POWER, EL_DIODE, EL_SWITCH, switch_event_fraction, switch_toggle
 from ..system import (
     evaluate_energies,
     evaluate_into,
@@ -443,6 +443,62 @@ def _step_matrix(Zref, Mnow, Mref, DiCT, beta_s, delta_s, moved, Z, DiCsT, dG):
                         DiCsT[j, r] += f * dG[e, j]
 
 
+@njit(cache=True, inline="always")  # glue: inlined into march
+def _dense_step(
+    ev, x, v, a, at, t, hs, am, af, beta, gamma, Se, Sie, work, xscale, atol, rtol, vref, max_iter, kappa, sa, ws, g, x1, v1, a1, pw
+):
+    """One step of length ``hs`` from (``x``, ``v``, ``a``, ``at``) at ``t``, committed in place
+    if it converges (returns whether it did): Newton's iteration with the full tangent of this
+    step's coefficients, rebuilt at the iterate when an iteration does not contract (up to four
+    times). The step loop takes it for the two parts of a step split at a switching instant,
+    whose lengths differ from the loop's step (``Se``, ``Sie``, ``work``: n x n scratch)."""
+    n = x.shape[0]
+    bp = beta * (1.0 - af) / (1.0 - am)
+    gp = gamma * (1.0 - af) / (1.0 - am)
+    cx = bp * hs * hs
+    cv = gp * hs
+    t1 = t + hs
+    for i in range(n):
+        a1[i] = a[i]
+        at1 = ((1.0 - af) * a1[i] + af * a[i] - am * at[i]) / (1.0 - am)
+        x1[i] = x[i] + hs * v[i] + hs * hs * (0.5 - beta) * at[i] + hs * hs * beta * at1
+        v1[i] = v[i] + hs * (1.0 - gamma) * at[i] + hs * gamma * at1
+    converged = False
+    for _outer in range(4):
+        # n < 0: a run-time False (a literal would compile another specialization)
+        ev(x1, v1, a1, t1, 1.0, sa, tangent_request(n, cx, cv, 1.0, n < 0), xscale, Se, pw, ws)
+        if not inverse_into(Se, Sie, work):
+            return False
+        prev_err = 1e300
+        err0 = 1e300
+        for it in range(max_iter):
+            r = evaluate_residual(ev, x1, v1, a1, t1, 1.0, sa, ws)
+            for i in range(n):
+                acc = 0.0
+                for j in range(n):
+                    acc += Sie[i, j] * r[j]
+                g[i] = acc
+            err = _apply_increment(
+                g, x1, v1, a1, cx, cv, atol, rtol, vref, g, sa.layout.node_start, sa.layout.ind_start
+            )
+            if it == 0:
+                err0 = err
+            stop, converged, _ = _newton_verdict(it, err, prev_err, err0, 0.5, kappa)
+            if stop:
+                break
+            prev_err = err
+        if converged:
+            break
+    if not converged:
+        return False
+    for i in range(n):
+        at[i] = ((1.0 - af) * a1[i] + af * a[i] - am * at[i]) / (1.0 - am)
+        x[i] = x1[i]
+        v[i] = v1[i]
+        a[i] = a1[i]
+    return True
+
+
 class MarchSettings(NamedTuple):
     """The fixed-step loop's settings, fixed over a run (:func:`_march`)."""
 
@@ -635,9 +691,21 @@ def _march(ev, mass_fn, schur_fn, settings, state, t, n_steps, tangent, tol, out
     # elements (diodes, constant-power loads) also the ports', R-L branches' and networks' (a
     # diode that switches changes them; they cost no kinematics), with D^-1 rebuilt
     n_cols = ns
+    n_sw = 0
     for k in range(sa.circuit.el_kind.shape[0]):
-        if sa.circuit.el_kind[k] == EL_DIODE or sa.circuit.el_kind[k] == EL_CONSTANT_POWER:
+        kind = sa.circuit.el_kind[k]
+        if kind == EL_DIODE or kind == EL_CONSTANT_POWER or kind == EL_SWITCH:
             n_cols = sa.layout.inflow_start
+        if kind == EL_SWITCH:
+            n_sw += 1
+    # switching instants (see the docstring): the dense steps' scratch, and which switches are
+    # watched (not in the step after they switched)
+    ne_sw = n if n_sw > 0 else 0
+    Se = np.empty((ne_sw, ne_sw))
+    Sie = np.empty((ne_sw, ne_sw))
+    work_e = np.empty((ne_sw, ne_sw))
+    armed = np.ones(sa.circuit.el_kind.shape[0], dtype=np.int64)
+    fresh = False  # the next refresh replaces the stored tangent (after a switching)
     cv_pred = np.zeros(n, dtype=np.bool_)
     for i in range(sa.layout.node_start, sa.layout.ind_start):
         cv_pred[i] = True
@@ -702,7 +770,8 @@ def _march(ev, mass_fn, schur_fn, settings, state, t, n_steps, tangent, tol, out
                     # routine refresh and first retry: twist and bending columns; second retry: all.
                     # A routine refresh blends the new columns with the old ones (weight ``blend`` of
                     # the new); a retry takes the new ones as they are
-                    wn = blend if attempt == 0 else 1.0
+                    wn = blend if attempt == 0 and not fresh else 1.0
+                    fresh = False
                     if wn < 1.0:
                         for i in range(n):
                             for j in range(ns):
@@ -798,6 +867,45 @@ def _march(ev, mass_fn, schur_fn, settings, state, t, n_steps, tangent, tol, out
             need_refresh = True
         if it_used > mass_after:
             mass_due = True
+        if n_sw > 0:
+            th_sw, k_sw = switch_event_fraction(t, v, a, t1, v1, a1, sa.circuit, sa.signals, sa.layout, armed)
+            for k in range(armed.shape[0]):
+                armed[k] = 1
+            if k_sw >= 0:
+                # a switching instant within the step: the step again in two parts, to the instant
+                # and from it with the switch in its new state (each with its own full tangent),
+                # then a fresh stored tangent for the loop's next step
+                t_sw = t + th_sw * h
+                for part in range(2):
+                    hs = t_sw - t if part == 0 else t1 - t
+                    if hs > 1e-9 * h:
+                        if not _dense_step(
+                            ev, x, v, a, at, t, hs, am, af, beta, gamma, Se, Sie, work_e, xscale, atol, rtol,
+                            vref, max_iter, kappa, sa, ws, g, x1, v1, a1, pw,
+                        ):
+                            return 1, step, t, i_out, n_refresh, n_iter_total
+                        t = t + hs
+                    else:
+                        t = t_sw if part == 0 else t1
+                    if part == 0:
+                        i_out = _record(
+                            ev, x, v, a, t, W, wbuf, sa, out_t, out_x, out_v, out_a, out_e, i_out, n < 0, energy,
+                            ws, pw, Qw,
+                        )
+                        switch_toggle(k_sw, t, sa.circuit)
+                        armed[k_sw] = 0
+                t = t1
+                for i in range(n):
+                    a_hist[i] = 0.0 if predictor == 3 else a[i]
+                    if not math.isfinite(x[i]) or not math.isfinite(v[i]):
+                        return 2, step + 1, t, i_out, n_refresh, n_iter_total
+                need_refresh = True
+                fresh = True
+                i_out = _record(
+                    ev, x, v, a, t, W, wbuf, sa, out_t, out_x, out_v, out_a, out_e, i_out,
+                    (step + 1) % out_every == 0, energy, ws, pw, Qw,
+                )
+                continue
         finite = True
         for i in range(n):
             at[i] = ((1.0 - af) * a1[i] + af * a[i] - am * at[i]) / (1.0 - am)
