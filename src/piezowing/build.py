@@ -620,7 +620,18 @@ def _add_network(mb: ModelBuilder, ci: int, c, groups, instances, connected, por
             for n in inst:
                 port_of[n] = port
         sig = to_signal(el.current_A) if el.kind == "current_source" else None
-        els.append(NetElement(el.name, el.kind, tuple(el.nodes), tuple(float(x) for x in el.parameters()), port, sig))
+        els.append(
+            NetElement(
+                el.name,
+                el.kind,
+                tuple(el.nodes),
+                tuple(float(x) for x in el.parameters()),
+                port,
+                sig,
+                getattr(el, "control", None),
+                getattr(el, "opens_on", None),
+            )
+        )
     try:
         mb.add_network(net.name, list(net.nodes), els)
     except ValueError as err:

@@ -869,7 +869,9 @@ class NetworkElement(_Strict):
     """
 
     name: str = Field(..., min_length=1, pattern=r"^[A-Za-z_][A-Za-z0-9_\-\.]*$")
-    kind: Literal["resistor", "capacitor", "inductor", "diode", "harvester", "current_source", "constant_power_load"]
+    kind: Literal[
+        "resistor", "capacitor", "inductor", "diode", "harvester", "current_source", "constant_power_load", "switch"
+    ]
     nodes: tuple[str, str]
     resistance_ohm: float | None = Field(None, gt=0, allow_inf_nan=False)
     capacitance_F: float | None = Field(None, gt=0, allow_inf_nan=False)
@@ -888,6 +890,27 @@ class NetworkElement(_Strict):
         "(V, below cutoff_V; default cutoff_V / 20)",
     )
 
+    on_resistance_ohm: float | None = Field(
+        None, gt=0, allow_inf_nan=False, description="switch: resistance R_on when closed (ohm)"
+    )
+    off_conductance_S: float | None = Field(
+        None,
+        gt=0,
+        allow_inf_nan=False,
+        description="switch: conductance G_off when open (S; default 1e-9); it keeps the nodes behind the "
+        "switch on a DC path",
+    )
+    control: str | None = Field(
+        None,
+        description="switch: the harvester or current source of the network whose current zero (an "
+        "extremum of its charge: of the strain that drives it) closes the switch",
+    )
+    opens_on: str | None = Field(
+        None,
+        description="switch: the element whose voltage zero opens the switch (an SECE flyback's "
+        "inductor); default: the switch's own current zero (half an L-C oscillation, SSHI)",
+    )
+
     #: the fields each kind takes (the others must be left out)
     _FIELDS: ClassVar[dict] = {
         "resistor": ("resistance_ohm",),
@@ -897,8 +920,9 @@ class NetworkElement(_Strict):
         "harvester": ("harvesters",),
         "current_source": ("current_A",),
         "constant_power_load": ("power_W", "cutoff_V", "smoothing_V"),
+        "switch": ("on_resistance_ohm", "off_conductance_S", "control", "opens_on"),
     }
-    _OPTIONAL: ClassVar[tuple] = ("initial_voltage_V", "diode", "smoothing_V")
+    _OPTIONAL: ClassVar[tuple] = ("initial_voltage_V", "diode", "smoothing_V", "off_conductance_S", "opens_on")
 
     @model_validator(mode="after")
     def _fields(self):
@@ -913,6 +937,10 @@ class NetworkElement(_Strict):
             "power_W",
             "cutoff_V",
             "smoothing_V",
+            "on_resistance_ohm",
+            "off_conductance_S",
+            "control",
+            "opens_on",
         ):
             val = getattr(self, fld)
             if fld in own and val is None and fld not in self._OPTIONAL:
@@ -932,7 +960,7 @@ class NetworkElement(_Strict):
 
     def is_nonlinear(self) -> bool:
         """Its current is not linear in its voltage (a linear analysis cannot take it)."""
-        return self.kind in ("diode", "constant_power_load")
+        return self.kind in ("diode", "constant_power_load", "switch")
 
     def parameters(self) -> tuple:
         """Its parameters in the order of the model builder's network elements (SI)."""
@@ -947,6 +975,8 @@ class NetworkElement(_Strict):
         if self.kind == "constant_power_load":
             cutoff = float(self.cutoff_V or 0.0)  # required for this kind (validated)
             return (self.power_W, cutoff, self.smoothing_V if self.smoothing_V is not None else cutoff / 20)
+        if self.kind == "switch":
+            return (self.on_resistance_ohm, self.off_conductance_S if self.off_conductance_S is not None else 1e-9)
         return ()
 
 
@@ -992,6 +1022,22 @@ class NetworkCircuit(_Strict):
             if el.name in seen:
                 raise ValueError(f"elements[{i}].name: element name {el.name!r} is used twice")
             seen.add(el.name)
+            if el.kind == "switch":
+                kinds = {e.name: e.kind for e in self.elements}
+                for fld in ("control", "opens_on"):
+                    ref = getattr(el, fld)
+                    if ref is None:
+                        continue
+                    if ref not in kinds:
+                        raise ValueError(
+                            f"elements[{i}].{fld}: switch {el.name!r} names {ref!r}, which is not an element "
+                            f"of the network{_did_you_mean(ref, set(kinds))} (elements: {sorted(kinds)})"
+                        )
+                    if fld == "control" and kinds[ref] not in ("harvester", "current_source"):
+                        raise ValueError(
+                            f"elements[{i}].control: switch {el.name!r} is controlled by {ref!r}, a {kinds[ref]}; "
+                            f"it must name a harvester or a current source (its current's zero closes the switch)"
+                        )
             for nd in el.nodes:
                 if nd not in known:
                     raise ValueError(

@@ -894,6 +894,10 @@ def _march(ev, mass_fn, schur_fn, settings, state, t, n_steps, tangent, tol, out
                         )
                         switch_toggle(k_sw, t, sa.circuit)
                         armed[k_sw] = 0
+                        # a restart at the switching instant: the pseudo-accelerations forget the
+                        # other switch state's history (At = A, as at the start of a run)
+                        for i in range(n):
+                            at[i] = a[i]
                 t = t1
                 for i in range(n):
                     a_hist[i] = 0.0 if predictor == 3 else a[i]

@@ -1,0 +1,275 @@
+"""Switching interfaces (issue 29): the switch element, the location of switching instants within
+a step, parallel SSHI against an independent SciPy integration and against the closed form of the
+literature, the energy balance with the switch losses, and bad input.
+
+The network is driven by a prescribed piezoelectric current ``I_0 sin(w t + phi)`` (a current
+source across the port capacitance ``C_p``; no beam harvester), as in test_circuit_network.py.
+Parallel SSHI (Guyomar et al. 2005, IEEE TUFFC 52, 584; Lefeuvre et al. 2006, J. Intell. Mater.
+Syst. Struct. 17, 1185 (weak coupling, current-source model)): a switch and an inductor ``L``
+across the port close at each extremum of the charge (the source current's zero) and open after
+half an electrical oscillation, when the loop current is back to zero; the voltage is then
+inverted, ``V -> -gamma V`` with ``gamma = exp(-pi / (2 Q))``, ``Q = sqrt(L / C_p) / R``, for
+``Q >> 1`` (exactly ``exp(-pi zeta / sqrt(1 - zeta^2))``, ``zeta = 1 / (2 Q)``, for the R-L-C loop
+alone). With a full bridge holding the DC voltage ``V`` (drop ``V_F`` per diode), each half period
+the port swings from ``-gamma (V + 2 V_F)`` to ``-(V + 2 V_F)`` before two diodes conduct, so
+
+    I_DC(V) = (2 I_0 - w C_p (1 - gamma) (V + 2 V_F)) / pi,
+
+(Guyomar 2005 Eq. 19-21 with V_F = 0: P_max = I_0^2 / (pi w C_p (1 - gamma)) at
+R_opt = pi / (w C_p (1 - gamma)), a gain 2 / (1 - gamma) over the standard interface's
+I_0^2 / (2 pi w C_p)). Run with ``-s`` for the measured numbers.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+
+from piezowing.beam.section import sectional_mass_matrix
+from piezowing.loads.signals import Sine
+from piezowing.model import ModelBuilder
+from piezowing.model.builder import NetElement
+from piezowing.piezo.network import NetworkError
+from piezowing.solvers.dynamic import simulate
+from piezowing.solvers.genalpha import GeneralizedAlpha
+
+F_HZ = 50.0
+W = 2 * math.pi * F_HZ
+I0 = 1e-4  # A
+CP = 50e-9  # F
+PHI = 0.3  # rad: the source's zeros fall between the step grids' points
+L_H = 1.0  # H: half an L-C oscillation pi sqrt(L C_p) = 0.70 ms, 1/28 of the mechanical period
+RON = 100.0  # ohm: Q = sqrt(L / C_p) / R_on = 44.7
+GOFF = 1e-9
+RL = 1e5
+DIODE = (0.3, 1.0, 1e-9, 1e-6)
+
+
+def _builder():
+    mb = ModelBuilder()
+    mb.add_segment(1, 0.1, np.diag([1e6, 1.0, 1.0, 1.0]), sectional_mass_matrix(0.1, 0, 0, 1e-6, 1e-6, 1e-6))
+    return mb
+
+
+def sshi_ac(ron=RON, L=L_H):
+    """Parallel SSHI on a resistive (AC) load: source, C_p, R_L and the switch + inductor across p."""
+    mb = _builder()
+    els = [
+        NetElement("I", "current_source", ("p", "ground"), signal=Sine(I0, F_HZ, PHI)),
+        NetElement("Cp", "capacitor", ("p", "ground"), (CP, 0.0)),
+        NetElement("RL", "resistor", ("p", "ground"), (RL,)),
+        NetElement("S", "switch", ("p", "m"), (ron, GOFF), control="I"),
+        NetElement("L", "inductor", ("m", "ground"), (L,)),
+    ]
+    mb.add_network("sshi", ["p", "m"], els)
+    return mb.build().arrays
+
+
+def sshi_bridge(Cs, v0, ron=RON, L=L_H):
+    """Parallel SSHI with a full bridge into a storage capacitor and a resistive DC load."""
+    mb = _builder()
+    els = [
+        NetElement("I", "current_source", ("p", "n"), signal=Sine(I0, F_HZ, PHI)),
+        NetElement("Cp", "capacitor", ("p", "n"), (CP, 0.0)),
+        NetElement("S", "switch", ("p", "m"), (ron, 1e-8), control="I"),
+        NetElement("L", "inductor", ("m", "n"), (L,)),
+        NetElement("D1", "diode", ("p", "dc"), DIODE),
+        NetElement("D2", "diode", ("n", "dc"), DIODE),
+        NetElement("D3", "diode", ("ground", "p"), DIODE),
+        NetElement("D4", "diode", ("ground", "n"), DIODE),
+        NetElement("Cs", "capacitor", ("dc", "ground"), (Cs, v0)),
+        NetElement("RL", "resistor", ("dc", "ground"), (RL,)),
+    ]
+    mb.add_network("sshi", ["p", "n", "m", "dc"], els)
+    return mb.build().arrays
+
+
+def run(sa, t_end, steps_per_period, rho=0.9):
+    lay = sa.layout
+    v0 = lay.zeros()
+    v0[lay.node] = sa.circuit.node_v0
+    res = simulate(sa, lay.zeros(), v0, t_end, GeneralizedAlpha(1.0 / F_HZ / steps_per_period, rho))
+    assert res.complete, res.message
+    log = sa.circuit.sw_log[: sa.circuit.sw_count[0]].copy()
+    return res, log
+
+
+def _reference_ac(t_end):
+    """solve_ivp (Radau, rtol 1e-10) of the same network with its own event detection: open, the
+    state is v_p (the open switch's G_off leak kept, the inductor's current G_off v_p neglected:
+    ~5e-9 A); closed, (v_p, i_L) with L di/dt = v_p - R_on i_L. Returns the switching times and
+    the energy dissipated in R_L."""
+
+    def src(t):
+        return I0 * math.sin(W * t + PHI)
+
+    def f_open(t, y):
+        return [(src(t) - y[0] / RL - GOFF * y[0]) / CP, y[0] ** 2 / RL]
+
+    def f_closed(t, y):
+        return [(src(t) - y[0] / RL - y[1]) / CP, (y[0] - RON * y[1]) / L_H, y[0] ** 2 / RL]
+
+    def ev_close(t, y):
+        return src(t)
+
+    ev_close.terminal = True
+
+    def ev_open(t, y):
+        return y[1]
+
+    ev_open.terminal = True
+    ev_open.direction = 0
+    t, v, E = 0.0, 0.0, 0.0
+    times = []
+    opts = dict(method="Radau", rtol=1e-10, atol=1e-14, max_step=2e-5)
+    while t < t_end:
+        s = solve_ivp(f_open, (t, t_end), [v, E], events=ev_close, **opts)
+        if s.status != 1:
+            break
+        t = s.t_events[0][0] + 1e-12
+        v, E = s.y_events[0][0]
+        times.append(t)
+        # the current starts at zero: the open event is the next zero, after a quarter of the oscillation
+        q = 0.25 * math.pi * math.sqrt(L_H * CP)
+        s1 = solve_ivp(f_closed, (t, t + q), [v, 0.0, E], **opts)
+        s2 = solve_ivp(f_closed, (s1.t[-1], t_end), s1.y[:, -1], events=ev_open, **opts)
+        if s2.status != 1:
+            break
+        t = s2.t_events[0][0]
+        v, _, E = s2.y_events[0][0]
+        times.append(t)
+    return np.array(times), E
+
+
+def _dissipated_in(res, sa, name_index):
+    """Energy (J) dissipated in a resistor element over the run (trapezoid of the stored states)."""
+    lay = sa.layout
+    a = sa.circuit.el_a[name_index]
+    u = res.v[:, lay.node_start + a]
+    p = u**2 / sa.circuit.el_par[name_index, 0]
+    return float(np.sum(0.5 * (p[1:] + p[:-1]) * np.diff(res.t)))
+
+
+T_END = 0.025  # s: two inversions (closings at the source's zeros 8.0 ms and 18.0 ms after phi)
+
+
+def test_parallel_sshi_matches_an_independent_scipy_integration_and_converges():
+    """The switching times and the energy in R_L against solve_ivp's, at four steps; the errors'
+    orders as the step halves."""
+    t_ref, E_ref = _reference_ac(T_END)
+    errs_t, errs_e = [], []
+    for spp in (2000, 4000, 8000, 16000):
+        sa = sshi_ac()
+        res, log = run(sa, T_END, spp)
+        assert log.shape[0] == t_ref.shape[0]  # the same events: close, open, close, open
+        assert np.array_equal(log[:, 2], [1.0, 0.0] * (log.shape[0] // 2))
+        E = _dissipated_in(res, sa, 2)
+        errs_t.append(np.abs(log[:, 0] - t_ref).max())
+        errs_e.append(abs(E - E_ref) / E_ref)
+        print(f"spp {spp}: switching-time error {errs_t[-1]:.3e} s, energy error {errs_e[-1]:.3e}")
+    ot = np.log2(np.array(errs_t[:-1]) / np.array(errs_t[1:]))
+    oe = np.log2(np.array(errs_e[:-1]) / np.array(errs_e[1:]))
+    print("orders: switching time", ot.round(2), "energy", oe.round(2))
+    # the secant location and the second-order integrator: the switching time's error falls as h^2
+    # (measured orders ~2); 1.7 leaves room for the round-off at the finest step
+    assert ot.min() > 1.7
+    # the energy (trapezoid of stored states, itself second order) likewise
+    assert oe.min() > 1.7
+    # at 4000 steps per period (h = 5 us, 140 steps per inversion) the instants within 1 us and
+    # the energy within 1e-3 of the reference's
+    assert errs_t[1] < 1e-6
+    assert errs_e[1] < 1e-3
+
+
+def test_inversion_factor_matches_the_closed_form():
+    """gamma = -V_after / V_before at each inversion (parallel SSHI on the AC load) against
+    exp(-pi / (2 Q)) of Guyomar et al. 2005 (Eq. 9) and the exact R-L-C value."""
+    for ron in (100.0, 1000.0):
+        sa = sshi_ac(ron=ron)
+        res, log = run(sa, T_END, 8000)
+        lay = sa.layout
+        vp = res.v[:, lay.node_start]
+        g = []
+        for tc, to in zip(log[0::2, 0], log[1::2, 0]):
+            vb = np.interp(tc, res.t, vp)
+            va = np.interp(to, res.t, vp)
+            g.append(-va / vb)
+        Q = math.sqrt(L_H / CP) / ron
+        zeta = 1 / (2 * Q)
+        exact = math.exp(-math.pi * zeta / math.sqrt(1 - zeta**2))
+        print(f"R_on {ron}: Q {Q:.2f}, gamma {np.round(g, 5)}, exp(-pi/2Q) {math.exp(-math.pi / (2 * Q)):.5f}, exact {exact:.5f}")
+        # the source and R_L act during the 0.7 ms inversion too (the closed form neglects them):
+        # within 0.01 of the R-L-C value
+        assert np.allclose(g, exact, atol=0.01)
+        # and of exp(-pi / (2 Q)) (its departure from the exact value is ~zeta^2 pi / 2)
+        assert np.allclose(g, math.exp(-math.pi / (2 * Q)), atol=0.012)
+
+
+@pytest.mark.parametrize("V", [4.0, 8.0])
+def test_sshi_bridge_dc_current_at_a_held_voltage_matches_the_closed_form(V):
+    """The DC current into a storage held at V (a large capacitor, 1 mF: it moves < 1 %) against
+    (2 I_0 - w C_p (1 - gamma) (V + 2 V_F)) / pi with the measured gamma (Guyomar 2005)."""
+    sa = sshi_bridge(1e-3, V)
+    n_per = 4
+    res, log = run(sa, n_per / F_HZ, 4000)
+    lay = sa.layout
+    vdc = res.v[:, lay.node_start + 3]
+    t = res.t
+    keep = t >= 1 / F_HZ  # after the first inversion
+    Cs = 1e-3
+    # DC current delivered = C_s dV/dt + V / R_L, averaged over whole periods
+    i_avg = Cs * (vdc[-1] - vdc[keep][0]) / (t[-1] - t[keep][0]) + np.mean(vdc[keep]) / RL
+    Q = math.sqrt(L_H / CP) / RON
+    gamma = math.exp(-math.pi / (2 * Q) / math.sqrt(1 - 1 / (4 * Q * Q)))
+    Vm = float(np.mean(vdc[keep]))
+    closed = (2 * I0 - W * CP * (1 - gamma) * (Vm + 2 * DIODE[0])) / math.pi
+    std = 2 / math.pi * (I0 - W * CP * (Vm + 2 * DIODE[0]))
+    print(f"V {Vm:.3f}: I_DC {i_avg:.4e} A, closed form {closed:.4e} A (standard interface {std:.4e} A)")
+    # the inversion loses (1 - gamma) of the swing; the bridge's diodes conduct through their
+    # 1 ohm and the rounded corner (a few mV), and the source acts during the inversion: 2 %
+    assert i_avg == pytest.approx(closed, rel=0.02)
+    assert i_avg > 1.5 * std  # the SSHI gain over the standard interface at the same voltage
+
+
+def test_energy_balance_closes_with_the_switch_losses():
+    """The run's energy balance (the energy output's columns) with the switch's dissipation in
+    it: stored energy + absorbed = source work, to 0.5 % of the energy exchanged (issue 29)."""
+    sa = sshi_ac()
+    res, log = run(sa, T_END, 4000)
+    e = res.energy
+    stored = e[:, 2]
+    resid = stored - stored[0] + e[:, 5] - e[:, 6]
+    rel = np.abs(resid).max() / np.abs(e[:, 6]).max()
+    print(f"energy balance residual {rel:.2e} of the source work")
+    assert rel < 5e-3
+
+
+def test_bad_switches_name_the_element_and_the_reason():
+    def net(**kw):
+        mb = _builder()
+        sw = dict(name="S", kind="switch", nodes=("p", "m"), par=(RON, GOFF), control="I")
+        sw.update(kw)
+        els = [
+            NetElement("I", "current_source", ("p", "ground"), signal=Sine(I0, F_HZ)),
+            NetElement("Cp", "capacitor", ("p", "ground"), (CP, 0.0)),
+            NetElement("RL", "resistor", ("p", "ground"), (RL,)),
+            NetElement(**sw),
+            NetElement("L", "inductor", ("m", "ground"), (L_H,)),
+        ]
+        mb.add_network("sshi", ["p", "m"], els)
+
+    with pytest.raises(NetworkError, match=r"element 'S'.*on_resistance_ohm must be finite and > 0"):
+        net(par=(0.0, GOFF))
+    with pytest.raises(NetworkError, match=r"element 'S'.*off_conductance_S must be > 0"):
+        net(par=(RON, 0.0))
+    with pytest.raises(NetworkError, match=r"element 'S'.*control 'X' is not an element"):
+        net(control="X")
+    with pytest.raises(NetworkError, match=r"element 'S'.*control 'RL' is a resistor"):
+        net(control="RL")
+    with pytest.raises(NetworkError, match=r"element 'S'.*opens_on 'Q' is not an element"):
+        net(opens_on="Q")
+    with pytest.raises(NetworkError, match=r"element 'S'.*needs its control"):
+        net(control=None)
