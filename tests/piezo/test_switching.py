@@ -128,6 +128,7 @@ def _reference_ac(t_end):
     while t < t_end:
         s = solve_ivp(f_open, (t, t_end), [v, E], events=ev_close, **opts)
         if s.status != 1:
+            E = s.y[1, -1]
             break
         t = s.t_events[0][0] + 1e-12
         v, E = s.y_events[0][0]
@@ -137,6 +138,7 @@ def _reference_ac(t_end):
         s1 = solve_ivp(f_closed, (t, t + q), [v, 0.0, E], **opts)
         s2 = solve_ivp(f_closed, (s1.t[-1], t_end), s1.y[:, -1], events=ev_open, **opts)
         if s2.status != 1:
+            E = s2.y[2, -1]
             break
         t = s2.t_events[0][0]
         v, _, E = s2.y_events[0][0]
@@ -157,11 +159,11 @@ T_END = 0.025  # s: two inversions (closings at the source's zeros 8.0 ms and 18
 
 
 def test_parallel_sshi_matches_an_independent_scipy_integration_and_converges():
-    """The switching times and the energy in R_L against solve_ivp's, at four steps; the errors'
-    orders as the step halves."""
+    """The switching times and the energy dissipated in R_L (the harvested energy) against
+    solve_ivp's, as the step halves from 10 us to 0.625 us, and the orders of their errors."""
     t_ref, E_ref = _reference_ac(T_END)
     errs_t, errs_e = [], []
-    for spp in (2000, 4000, 8000, 16000):
+    for spp in (2000, 4000, 8000, 16000, 32000):
         sa = sshi_ac()
         res, log = run(sa, T_END, spp)
         assert log.shape[0] == t_ref.shape[0]  # the same events: close, open, close, open
@@ -169,19 +171,22 @@ def test_parallel_sshi_matches_an_independent_scipy_integration_and_converges():
         E = _dissipated_in(res, sa, 2)
         errs_t.append(np.abs(log[:, 0] - t_ref).max())
         errs_e.append(abs(E - E_ref) / E_ref)
-        print(f"spp {spp}: switching-time error {errs_t[-1]:.3e} s, energy error {errs_e[-1]:.3e}")
-    ot = np.log2(np.array(errs_t[:-1]) / np.array(errs_t[1:]))
-    oe = np.log2(np.array(errs_e[:-1]) / np.array(errs_e[1:]))
+        print(f"spp {spp}: switching-time error {errs_t[-1]:.3e} s, energy error {errs_e[-1]:.3e} ({res.wall_s:.2f} s)")
+    # switching time: 2000-16000 steps per period (at 32000 the error, ~1e-12 s, is the reference's)
+    ot = np.log2(np.array(errs_t[:3]) / np.array(errs_t[1:4]))
+    # energy: 4000-32000 (at 2000, 70 steps per inversion, it is not yet asymptotic)
+    oe = np.log2(np.array(errs_e[1:4]) / np.array(errs_e[2:5]))
     print("orders: switching time", ot.round(2), "energy", oe.round(2))
-    # the secant location and the second-order integrator: the switching time's error falls as h^2
-    # (measured orders ~2); 1.7 leaves room for the round-off at the finest step
+    # the secant location (O(h^2)), the generalized-alpha parts (second order) and the
+    # backward-Euler restart after each instant (one step, O(h^2) locally): second order
+    # (measured 1.93, 2.15, 2.79); 1.7 leaves room for the reference's own error
     assert ot.min() > 1.7
-    # the energy (trapezoid of stored states, itself second order) likewise
-    assert oe.min() > 1.7
-    # at 4000 steps per period (h = 5 us, 140 steps per inversion) the instants within 1 us and
-    # the energy within 1e-3 of the reference's
-    assert errs_t[1] < 1e-6
-    assert errs_e[1] < 1e-3
+    # the energy (the trapezoid of the stored powers, second order too; measured 2.05-2.2)
+    assert oe.min() > 1.8
+    # at 4000 steps per period (h = 5 us, 140 steps per inversion): the instants within 0.1 us
+    # (measured 3.2e-8 s), the energy within 3e-4 (measured 1.5e-4)
+    assert errs_t[1] < 1e-7
+    assert errs_e[1] < 3e-4
 
 
 def test_inversion_factor_matches_the_closed_form():

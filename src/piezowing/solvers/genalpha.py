@@ -878,10 +878,20 @@ def _march(ev, mass_fn, schur_fn, settings, state, t, n_steps, tangent, tol, out
                 t_sw = t + th_sw * h
                 for part in range(2):
                     hs = t_sw - t if part == 0 else t1 - t
+                    # the part after the instant restarts the integration (the accelerations of the
+                    # other switch state are not this one's: a node voltage jumps, an inductor's
+                    # current starts to ramp): a backward-Euler step (alpha_m = alpha_f = 0,
+                    # beta = 1/2, gamma = 1; its At is its A), whose local error is O(hs^2).
+                    # The generalized-alpha step would take the old state's rates for half the
+                    # part and shift the next switching instant by ~hs/2, a first-order error
+                    c_am = am if part == 0 else 0.0
+                    c_af = af if part == 0 else 0.0
+                    c_beta = beta if part == 0 else 0.5
+                    c_gamma = gamma if part == 0 else 1.0
                     if hs > 1e-9 * h:
                         if not _dense_step(
-                            ev, x, v, a, at, t, hs, am, af, beta, gamma, Se, Sie, work_e, xscale, atol, rtol,
-                            vref, max_iter, kappa, sa, ws, g, x1, v1, a1, pw,
+                            ev, x, v, a, at, t, hs, c_am, c_af, c_beta, c_gamma, Se, Sie, work_e, xscale, atol,
+                            rtol, vref, max_iter, kappa, sa, ws, g, x1, v1, a1, pw,
                         ):
                             return 1, step, t, i_out, n_refresh, n_iter_total
                         t = t + hs
@@ -894,10 +904,6 @@ def _march(ev, mass_fn, schur_fn, settings, state, t, n_steps, tangent, tol, out
                         )
                         switch_toggle(k_sw, t, sa.circuit)
                         armed[k_sw] = 0
-                        # a restart at the switching instant: the pseudo-accelerations forget the
-                        # other switch state's history (At = A, as at the start of a run)
-                        for i in range(n):
-                            at[i] = a[i]
                 t = t1
                 for i in range(n):
                     a_hist[i] = 0.0 if predictor == 3 else a[i]
