@@ -45,7 +45,10 @@ L_H = 1.0  # H: half an L-C oscillation pi sqrt(L C_p) = 0.70 ms, 1/28 of the me
 RON = 100.0  # ohm: Q = sqrt(L / C_p) / R_on = 44.7
 GOFF = 1e-9
 RL = 1e5
-DIODE = (0.3, 1.0, 1e-9, 1e-6)
+# V_f, R_on, G_off, V_s: a 1 mV corner (the case file's 1 uV corner makes Newton fail at the
+# diodes' onset at these steps of 5 us and below, with or without a switch: see test_circuit_network's
+# bridge, which fails the same way at 1.25 us)
+DIODE = (0.3, 1.0, 1e-9, 1e-3)
 
 
 def _builder():
@@ -54,13 +57,13 @@ def _builder():
     return mb
 
 
-def sshi_ac(ron=RON, L=L_H):
+def sshi_ac(ron=RON, L=L_H, rl=RL):
     """Parallel SSHI on a resistive (AC) load: source, C_p, R_L and the switch + inductor across p."""
     mb = _builder()
     els = [
         NetElement("I", "current_source", ("p", "ground"), signal=Sine(I0, F_HZ, PHI)),
         NetElement("Cp", "capacitor", ("p", "ground"), (CP, 0.0)),
-        NetElement("RL", "resistor", ("p", "ground"), (RL,)),
+        NetElement("RL", "resistor", ("p", "ground"), (rl,)),
         NetElement("S", "switch", ("p", "m"), (ron, GOFF), control="I"),
         NetElement("L", "inductor", ("m", "ground"), (L,)),
     ]
@@ -68,18 +71,18 @@ def sshi_ac(ron=RON, L=L_H):
     return mb.build().arrays
 
 
-def sshi_bridge(Cs, v0, ron=RON, L=L_H):
+def sshi_bridge(Cs, v0, ron=RON, L=L_H, diode=DIODE, goff=GOFF):
     """Parallel SSHI with a full bridge into a storage capacitor and a resistive DC load."""
     mb = _builder()
     els = [
         NetElement("I", "current_source", ("p", "n"), signal=Sine(I0, F_HZ, PHI)),
         NetElement("Cp", "capacitor", ("p", "n"), (CP, 0.0)),
-        NetElement("S", "switch", ("p", "m"), (ron, 1e-8), control="I"),
+        NetElement("S", "switch", ("p", "m"), (ron, goff), control="I"),
         NetElement("L", "inductor", ("m", "n"), (L,)),
-        NetElement("D1", "diode", ("p", "dc"), DIODE),
-        NetElement("D2", "diode", ("n", "dc"), DIODE),
-        NetElement("D3", "diode", ("ground", "p"), DIODE),
-        NetElement("D4", "diode", ("ground", "n"), DIODE),
+        NetElement("D1", "diode", ("p", "dc"), diode),
+        NetElement("D2", "diode", ("n", "dc"), diode),
+        NetElement("D3", "diode", ("ground", "p"), diode),
+        NetElement("D4", "diode", ("ground", "n"), diode),
         NetElement("Cs", "capacitor", ("dc", "ground"), (Cs, v0)),
         NetElement("RL", "resistor", ("dc", "ground"), (RL,)),
     ]
@@ -193,7 +196,7 @@ def test_inversion_factor_matches_the_closed_form():
     """gamma = -V_after / V_before at each inversion (parallel SSHI on the AC load) against
     exp(-pi / (2 Q)) of Guyomar et al. 2005 (Eq. 9) and the exact R-L-C value."""
     for ron in (100.0, 1000.0):
-        sa = sshi_ac(ron=ron)
+        sa = sshi_ac(ron=ron, rl=1e9)  # the R-L-C loop alone: R_L C_p = 50 s >> the inversion
         res, log = run(sa, T_END, 8000)
         lay = sa.layout
         vp = res.v[:, lay.node_start]

@@ -445,13 +445,42 @@ def _step_matrix(Zref, Mnow, Mref, DiCT, beta_s, delta_s, moved, Z, DiCsT, dG):
 
 @njit(cache=True, inline="always")  # glue: inlined into march
 def _dense_step(
-    ev, x, v, a, at, t, hs, am, af, beta, gamma, Se, Sie, work, xscale, atol, rtol, vref, max_iter, kappa, sa, ws, g, x1, v1, a1, pw
+    ev,
+    x,
+    v,
+    a,
+    at,
+    t,
+    hs,
+    am,
+    af,
+    beta,
+    gamma,
+    Se,
+    Sie,
+    work,
+    xscale,
+    atol,
+    rtol,
+    vref,
+    max_iter,
+    kappa,
+    sa,
+    ws,
+    g,
+    x1,
+    v1,
+    a1,
+    pw,
+    commit,
 ):
-    """One step of length ``hs`` from (``x``, ``v``, ``a``, ``at``) at ``t``, committed in place
-    if it converges (returns whether it did): Newton's iteration with the full tangent of this
-    step's coefficients, rebuilt at the iterate when an iteration does not contract (up to four
-    times). The step loop takes it for the two parts of a step split at a switching instant,
-    whose lengths differ from the loop's step (``Se``, ``Sie``, ``work``: n x n scratch)."""
+    """One step of length ``hs`` from (``x``, ``v``, ``a``, ``at``) at ``t`` into (``x1``, ``v1``,
+    ``a1``), and with ``commit`` into the state itself, if it converges (returns whether it did):
+    Newton's iteration with the full tangent of this step's coefficients, rebuilt at the iterate
+    when an iteration does not contract (up to four times). The step loop of a model with
+    switches takes it for the two parts of a step split at a switching instant, whose lengths
+    differ from the loop's step, and for a step its own iteration fails on (a diode's corner
+    right after a switching) (``Se``, ``Sie``, ``work``: n x n scratch)."""
     n = x.shape[0]
     bp = beta * (1.0 - af) / (1.0 - am)
     gp = gamma * (1.0 - af) / (1.0 - am)
@@ -489,8 +518,8 @@ def _dense_step(
             prev_err = err
         if converged:
             break
-    if not converged:
-        return False
+    if not converged or not commit:
+        return converged
     for i in range(n):
         at[i] = ((1.0 - af) * a1[i] + af * a[i] - am * at[i]) / (1.0 - am)
         x[i] = x1[i]
@@ -861,6 +890,15 @@ def _march(ev, mass_fn, schur_fn, settings, state, t, n_steps, tangent, tol, out
             if converged:
                 break
             need_refresh = True
+        if not converged and n_sw > 0:
+            # a model with switches: the step once more with Newton's full tangent, rebuilt at the
+            # iterate (its result in x1, v1, a1), and a fresh stored tangent after it
+            converged = _dense_step(
+                ev, x, v, a, at, t, h, am, af, beta, gamma, Se, Sie, work_e, xscale, atol, rtol, vref,
+                max_iter, kappa, sa, ws, g, x1, v1, a1, pw, n < 0,
+            )
+            need_refresh = True
+            fresh = True
         if not converged:
             return 1, step, t, i_out, n_refresh, n_iter_total
         if it_used > refresh_after:
@@ -891,7 +929,7 @@ def _march(ev, mass_fn, schur_fn, settings, state, t, n_steps, tangent, tol, out
                     if hs > 1e-9 * h:
                         if not _dense_step(
                             ev, x, v, a, at, t, hs, c_am, c_af, c_beta, c_gamma, Se, Sie, work_e, xscale, atol,
-                            rtol, vref, max_iter, kappa, sa, ws, g, x1, v1, a1, pw,
+                            rtol, vref, max_iter, kappa, sa, ws, g, x1, v1, a1, pw, n >= 0,
                         ):
                             return 1, step, t, i_out, n_refresh, n_iter_total
                         t = t + hs
