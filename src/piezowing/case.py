@@ -1123,7 +1123,59 @@ class FullBridgeCircuit(_Strict):
         return NetworkCircuit(kind="network", name=self.name, nodes=["p", "n", "dc"], elements=els)
 
 
-AnyCircuit = Annotated[Union[Circuit, NetworkCircuit, FullBridgeCircuit], Field(discriminator="kind")]
+class SSHICircuit(FullBridgeCircuit):
+    """Synchronized switch harvesting on an inductor (SSHI): the full bridge of
+    ``kind: full_bridge`` (its nodes, diodes, storage and load) with a switch ``S`` and an
+    inductor ``L`` that close at each extremum of the harvester's charge (its piezoelectric
+    current's zero: a displacement extremum) and open after half an electrical oscillation,
+    when their current is back to zero (docs/theory.md, "Switches and SSHI").
+
+    ``parallel_sshi`` (Guyomar et al. 2005): ``S`` (p, m) and ``L`` (m, n) across the harvester,
+    which inverts its voltage at each extremum. ``series_sshi`` (Lefeuvre et al. 2006): ``S``
+    and ``L`` in series between the harvester's + terminal and the bridge, the harvester (p, n)
+    and the bridge's inputs ``q``, ``n``: the bridge conducts only while the switch is closed.
+    """
+
+    kind: Literal["parallel_sshi", "series_sshi"]  # type: ignore[assignment]
+    name: str = Field("sshi", min_length=1, pattern=r"^[A-Za-z_][A-Za-z0-9_\-]*$")
+    inductance_H: float = Field(..., gt=0, allow_inf_nan=False, description="the switch's inductor L (H)")
+    switch_on_resistance_ohm: float = Field(
+        1.0, gt=0, allow_inf_nan=False, description="the switch's resistance when closed R_on (ohm)"
+    )
+    switch_off_conductance_S: float = Field(
+        1e-9, gt=0, allow_inf_nan=False, description="the switch's conductance when open G_off (S)"
+    )
+
+    def network(self, harvester_names: list[str] | None = None) -> NetworkCircuit:
+        """The network this interface expands into (``harvester_names``: the case's, for ``all``)."""
+        base = FullBridgeCircuit.network(self, harvester_names)
+        els = [el.model_dump(exclude_none=True) for el in base.elements]
+        sw = dict(
+            name="S",
+            kind="switch",
+            on_resistance_ohm=self.switch_on_resistance_ohm,
+            off_conductance_S=self.switch_off_conductance_S,
+            control="piezo",
+        )
+        if self.kind == "parallel_sshi":
+            els += [
+                dict(sw, nodes=("p", "m")),
+                dict(name="L", kind="inductor", nodes=("m", "n"), inductance_H=self.inductance_H),
+            ]
+            nodes = ["p", "n", "m", "dc"]
+        else:
+            for el in els:
+                if el["name"] in ("D1", "D3"):
+                    el["nodes"] = tuple("q" if nd == "p" else nd for nd in el["nodes"])
+            els += [
+                dict(sw, nodes=("p", "m")),
+                dict(name="L", kind="inductor", nodes=("m", "q"), inductance_H=self.inductance_H),
+            ]
+            nodes = ["p", "n", "m", "q", "dc"]
+        return NetworkCircuit(kind="network", name=self.name, nodes=nodes, elements=els)
+
+
+AnyCircuit = Annotated[Union[Circuit, NetworkCircuit, FullBridgeCircuit, SSHICircuit], Field(discriminator="kind")]
 
 
 def circuit_harvester_names(c, all_names) -> list[str]:
@@ -1935,7 +1987,11 @@ class Case(_Strict):
         if nets and self.analysis.kind != "dynamic":
             i, c = nets[0]
             net = c if isinstance(c, NetworkCircuit) else c.network(list(names))
-            nl = [(j, el) for j, el in enumerate(net.elements) if el.is_nonlinear()]
+            # a switch first: the element that makes the circuit time-variant
+            nl = sorted(
+                [(j, el) for j, el in enumerate(net.elements) if el.is_nonlinear()],
+                key=lambda je: je[1].kind != "switch",
+            )
             if nl:
                 j, el = nl[0]
                 where = (

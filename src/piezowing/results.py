@@ -15,6 +15,7 @@ from .build import unique_nodes
 from .kernels import evaluation_workspace, forward_into as _forward_into
 from .output import write_atomic
 from .piezo.circuits import PORT_CIRCUIT, PORT_PRESCRIBED
+from .piezo.network import EL_SWITCH
 from .strains import add_strain_variables
 
 COMPONENTS = ["eps_x", "kappa_x", "kappa_y", "kappa_z"]
@@ -458,6 +459,18 @@ def _network_vars(ds: xr.Dataset, model, res) -> xr.Dataset:
     nvg = np.concatenate([nv, ground], axis=1)  # index -1: ground
     ev[:] = nvg[:, sa.circuit.el_a] - nvg[:, sa.circuit.el_b]
     cur = network_element_currents(res.t, res.x, res.v, res.a, sa)
+    sw = np.flatnonzero(sa.circuit.el_kind == EL_SWITCH)
+    if sw.size:
+        # the switches' currents in each stored state's switch states (from the run's event log)
+        state = switch_states(sa, res.t)
+        par = sa.circuit.el_par
+        G = np.where(state[:, sw] > 0.5, 1.0 / par[sw, 0], par[sw, 1])
+        cur[:, sw] = G * ev[:, sw]
+        ds["network_switch_state"] = (
+            ("time", "network_element"),
+            state,
+            {"units": "1", "long_name": "switch state, 1 closed, 0 open (switches; 0 for the other elements)"},
+        )
     ds["network_element_voltage"] = (("time", "network_element"), ev, {"units": "V", "long_name": "v_a - v_b"})
     ds["network_element_current"] = (
         ("time", "network_element"),
@@ -482,6 +495,7 @@ def _network_vars(ds: xr.Dataset, model, res) -> xr.Dataset:
     for nm, mask, what in (
         ("energy_to_dc_loads", load, "delivered to the DC loads (resistors named load, constant-power loads)"),
         ("energy_lost_in_diodes", kinds == "diode", "dissipated in the diodes"),
+        ("energy_lost_in_switches", kinds == "switch", "dissipated in the switches"),
         ("energy_lost_in_resistors", lost_r, "dissipated in the networks' other resistors"),
     ):
         ds[nm] = (("time",), E[:, mask].sum(axis=1), {"units": "J", "long_name": f"cumulative energy {what}"})
@@ -502,6 +516,19 @@ def _network_vars(ds: xr.Dataset, model, res) -> xr.Dataset:
         {"units": "J", "long_name": "energy in the networks' capacitors (1/2 C v^2) and inductors (1/2 L i^2)"},
     )
     return ds
+
+
+def switch_states(sa, t) -> np.ndarray:
+    """The state of every network element's switch (1 closed, 0 open; 0 for the other elements)
+    at the times ``t`` of a run, from its event log (:mod:`piezowing.piezo.network`, "Switch"):
+    an event at ``t_e`` holds from ``t_e`` on."""
+    c = sa.circuit
+    t = np.asarray(t, float)
+    out = np.zeros((t.size, c.el_kind.shape[0]))
+    m = int(min(c.sw_count[0], c.sw_log.shape[0]))
+    for te, k, s in c.sw_log[:m]:
+        out[t >= te * (1 - 1e-12), int(k)] = s
+    return out
 
 
 def _attr_value(val):

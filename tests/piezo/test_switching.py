@@ -208,7 +208,9 @@ def test_inversion_factor_matches_the_closed_form():
         Q = math.sqrt(L_H / CP) / ron
         zeta = 1 / (2 * Q)
         exact = math.exp(-math.pi * zeta / math.sqrt(1 - zeta**2))
-        print(f"R_on {ron}: Q {Q:.2f}, gamma {np.round(g, 5)}, exp(-pi/2Q) {math.exp(-math.pi / (2 * Q)):.5f}, exact {exact:.5f}")
+        print(
+            f"R_on {ron}: Q {Q:.2f}, gamma {np.round(g, 5)}, exp(-pi/2Q) {math.exp(-math.pi / (2 * Q)):.5f}, exact {exact:.5f}"
+        )
         # the source and R_L act during the 0.7 ms inversion too (the closed form neglects them):
         # within 0.01 of the R-L-C value
         assert np.allclose(g, exact, atol=0.01)
@@ -281,3 +283,125 @@ def test_bad_switches_name_the_element_and_the_reason():
         net(opens_on="Q")
     with pytest.raises(NetworkError, match=r"element 'S'.*needs its control"):
         net(control=None)
+
+
+# ---------------------------------------------------------------------------------------------
+# the case file: the SSHI interfaces on the shaker case (its harvester on a beam)
+
+
+def _shaker_case(**circuit):
+    import piezowing as pw
+
+    base = pw.load_case("qp40n_shaker_50hz_100kohm").model_dump(mode="json", exclude_none=True)
+    base["circuits"] = [circuit]
+    return base
+
+
+SSHI = dict(
+    kind="parallel_sshi",
+    storage_capacitance_F=1e-6,
+    load_resistance_ohm=1e5,
+    inductance_H=1.0,  # half an oscillation with the harvester's capacitance: ~1 ms, 50 steps of 20 us
+    switch_on_resistance_ohm=10.0,
+    diode=dict(smoothing_V=1e-3),  # a 1 mV corner (see DIODE)
+)
+
+
+NET = dict(
+    kind="network",
+    name="sshi",
+    nodes=["p", "m"],
+    elements=[
+        dict(name="h", kind="harvester", harvesters=["qp40n"], nodes=["p", "ground"]),
+        dict(name="R", kind="resistor", resistance_ohm=1e5, nodes=["p", "ground"]),
+        dict(name="S", kind="switch", on_resistance_ohm=10.0, control="h", nodes=["p", "m"]),
+        dict(name="L", kind="inductor", inductance_H=1.0, nodes=["m", "ground"]),
+    ],
+)
+
+
+def test_switch_network_case_runs_and_reports_the_switch():
+    """The shaker case (its harvester on the beam) with parallel SSHI on its 100 kOhm load: the
+    switch closes at the harvester's current zeros (twice per 50 Hz period) and its losses join
+    the results and the whole model's energy balance."""
+    import piezowing as pw
+
+    d = _shaker_case(**NET)
+    d["analysis"] = {**d["analysis"], "t_end_s": 0.1, "dt_s": 2e-5}
+    d["analysis"].pop("steady_state", None)
+    ds = pw.run(pw.load_case(d))
+    assert ds.attrs["complete"] == 1, ds.attrs["status"]
+    assert "energy_lost_in_switches" in ds and "network_switch_state" in ds
+    state = ds["network_switch_state"].sel(network_element="sshi.S").values
+    closings = int(np.count_nonzero(np.diff(state) > 0))
+    e_sw = float(ds["energy_lost_in_switches"][-1])
+    print(
+        f"{closings} closings in 0.1 s, switch {e_sw:.4e} J, resistors "
+        f"{float(ds['energy_lost_in_resistors'][-1]):.4e} J, balance {ds.attrs['energy_balance_relative']:.2e}"
+    )
+    # two extrema per period of the 50 Hz motion, and those of the start (the motion builds from rest)
+    assert 9 <= closings <= 14
+    assert e_sw > 0  # R_on dissipates while closed
+    assert ds.attrs["energy_balance_relative"] < 5e-3  # the model's balance with the switch in it (issue 29)
+
+
+@pytest.mark.parametrize("kind", ["parallel_sshi", "series_sshi"])
+def test_sshi_forms_expand_into_their_networks(kind):
+    """The convenience forms: the full bridge with the switch and inductor where the papers put
+    them, the switch watching the harvester; they build into a model."""
+    import piezowing as pw
+    from piezowing.build import build_model
+
+    case = pw.load_case(_shaker_case(**{**SSHI, "kind": kind}))
+    net = case.circuits[0].network(["qp40n"])
+    els = {el.name: el for el in net.elements}
+    assert els["S"].kind == "switch" and els["S"].control == "piezo"
+    assert els["S"].nodes == ("p", "m")
+    if kind == "parallel_sshi":
+        assert els["L"].nodes == ("m", "n") and els["D1"].nodes == ("p", "dc")  # across the harvester
+    else:
+        assert els["L"].nodes == ("m", "q") and els["D1"].nodes == ("q", "dc")  # in series with the bridge
+    model = build_model(case)
+    kinds = [e[1] for e in model.meta["networks"][0]["elements"]]
+    assert kinds.count("switch") == 1 and kinds.count("diode") == 4
+
+
+def test_case_switch_errors_and_linear_analyses_refuse_switches():
+    import piezowing as pw
+    from piezowing.case import CaseError
+
+    net = NET
+    pw.load_case(_shaker_case(**net))  # valid
+    bad = json_copy(net)
+    bad["elements"][2]["on_resistance_ohm"] = 0.0
+    with pytest.raises(CaseError, match="on_resistance_ohm"):
+        pw.load_case(_shaker_case(**bad))
+    bad = json_copy(net)
+    bad["elements"][2]["control"] = "hx"
+    with pytest.raises(CaseError, match=r"elements\[2\]\.control: switch 'S' names 'hx', which is not an element"):
+        pw.load_case(_shaker_case(**bad))
+    bad = json_copy(net)
+    bad["elements"][2]["control"] = "R"
+    with pytest.raises(CaseError, match=r"elements\[2\]\.control: switch 'S' is controlled by 'R', a resistor"):
+        pw.load_case(_shaker_case(**bad))
+    bad = json_copy(net)
+    del bad["elements"][2]["on_resistance_ohm"]
+    with pytest.raises(CaseError, match="needs on_resistance_ohm"):
+        pw.load_case(_shaker_case(**bad))
+    for analysis in (dict(kind="modal", n_modes=2), None):
+        d = _shaker_case(**(net if analysis else SSHI))
+        d["analysis"] = analysis or dict(
+            kind="frequency_response",
+            frequency_hz=[10.0, 20.0],
+            input=dict(kind="base_acceleration", direction=[0, 0, 1]),
+        )
+        with pytest.raises(
+            CaseError, match=r"circuits\[0\].*(\('S', a switch\)|switch 'S').*not linear in its voltage \(it switches\)"
+        ):
+            pw.load_case(d)
+
+
+def json_copy(d):
+    import json
+
+    return json.loads(json.dumps(d))

@@ -894,8 +894,34 @@ def _march(ev, mass_fn, schur_fn, settings, state, t, n_steps, tangent, tol, out
             # a model with switches: the step once more with Newton's full tangent, rebuilt at the
             # iterate (its result in x1, v1, a1), and a fresh stored tangent after it
             converged = _dense_step(
-                ev, x, v, a, at, t, h, am, af, beta, gamma, Se, Sie, work_e, xscale, atol, rtol, vref,
-                max_iter, kappa, sa, ws, g, x1, v1, a1, pw, n < 0,
+                ev,
+                x,
+                v,
+                a,
+                at,
+                t,
+                h,
+                am,
+                af,
+                beta,
+                gamma,
+                Se,
+                Sie,
+                work_e,
+                xscale,
+                atol,
+                rtol,
+                vref,
+                max_iter,
+                kappa,
+                sa,
+                ws,
+                g,
+                x1,
+                v1,
+                a1,
+                pw,
+                n < 0,
             )
             need_refresh = True
             fresh = True
@@ -928,8 +954,34 @@ def _march(ev, mass_fn, schur_fn, settings, state, t, n_steps, tangent, tol, out
                     c_gamma = gamma if part == 0 else 1.0
                     if hs > 1e-9 * h:
                         if not _dense_step(
-                            ev, x, v, a, at, t, hs, c_am, c_af, c_beta, c_gamma, Se, Sie, work_e, xscale, atol,
-                            rtol, vref, max_iter, kappa, sa, ws, g, x1, v1, a1, pw, n >= 0,
+                            ev,
+                            x,
+                            v,
+                            a,
+                            at,
+                            t,
+                            hs,
+                            c_am,
+                            c_af,
+                            c_beta,
+                            c_gamma,
+                            Se,
+                            Sie,
+                            work_e,
+                            xscale,
+                            atol,
+                            rtol,
+                            vref,
+                            max_iter,
+                            kappa,
+                            sa,
+                            ws,
+                            g,
+                            x1,
+                            v1,
+                            a1,
+                            pw,
+                            n >= 0,
                         ):
                             return 1, step, t, i_out, n_refresh, n_iter_total
                         t = t + hs
@@ -937,8 +989,25 @@ def _march(ev, mass_fn, schur_fn, settings, state, t, n_steps, tangent, tol, out
                         t = t_sw if part == 0 else t1
                     if part == 0:
                         i_out = _record(
-                            ev, x, v, a, t, W, wbuf, sa, out_t, out_x, out_v, out_a, out_e, i_out, n < 0, energy,
-                            ws, pw, Qw,
+                            ev,
+                            x,
+                            v,
+                            a,
+                            t,
+                            W,
+                            wbuf,
+                            sa,
+                            out_t,
+                            out_x,
+                            out_v,
+                            out_a,
+                            out_e,
+                            i_out,
+                            n < 0,
+                            energy,
+                            ws,
+                            pw,
+                            Qw,
                         )
                         switch_toggle(k_sw, t, sa.circuit)
                         armed[k_sw] = 0
@@ -950,8 +1019,25 @@ def _march(ev, mass_fn, schur_fn, settings, state, t, n_steps, tangent, tol, out
                 need_refresh = True
                 fresh = True
                 i_out = _record(
-                    ev, x, v, a, t, W, wbuf, sa, out_t, out_x, out_v, out_a, out_e, i_out,
-                    (step + 1) % out_every == 0, energy, ws, pw, Qw,
+                    ev,
+                    x,
+                    v,
+                    a,
+                    t,
+                    W,
+                    wbuf,
+                    sa,
+                    out_t,
+                    out_x,
+                    out_v,
+                    out_a,
+                    out_e,
+                    i_out,
+                    (step + 1) % out_every == 0,
+                    energy,
+                    ws,
+                    pw,
+                    Qw,
                 )
                 continue
         finite = True
