@@ -657,6 +657,14 @@ def _march(ev, mass_fn, schur_fn, settings, state, t, n_steps, tangent, tol, out
     is the one farthest from the opposite extreme, which then needs a refresh in its turn (two
     per cycle, indefinitely, on the seed wing); blended, the stored tangent settles between them.
     ``blend = 1`` replaces it. Retries always take the new tangent.
+
+    With switches in a circuit network (:mod:`piezowing.piezo.network`, "Switch"), each
+    converged step is checked for a switching instant (a sign change of a watched control
+    value, :func:`~piezowing.piezo.network.switch_event_fraction`); a step with one is taken
+    again in two parts by :func:`_dense_step`, a generalized-alpha part to the secant's instant
+    and, after the switch toggles, a backward-Euler part to the step's end (docs/theory.md,
+    "Switches and SSHI"), and the stored tangent is replaced at the next step. Such a model also
+    retries a step that its iteration cannot converge with :func:`_dense_step`.
     """
     (
         h,
