@@ -10,8 +10,10 @@ is built and the arguments have its types, else the JIT kernel), their exported 
 The fixed-step loop (:func:`piezowing.solvers.genalpha._march`) is compiled here too: under the
 JIT it receives :func:`~piezowing.system.evaluate_into`, the analytic mass columns and the Schur
 blocks as first-class functions and calls their compiled code through pointers (its own code
-then holds no copy of the kinematics, which would cost seconds of compile time); ahead of time
-the three are bound directly.
+then holds no copy of the kinematics, which would cost seconds of compile time), and so the
+switching part of a step of a model with switches (event location, dense steps: a stand-in
+without code for the other models, whose first run then compiles none of it); ahead of time
+the four are bound directly.
 """
 
 from __future__ import annotations
@@ -109,11 +111,48 @@ def _march_function_types(key):
     v1 = arg["state"].types[0]
     mass = types.FunctionType(types.none(v1, sa_type, m2))
     schur = types.FunctionType(types.boolean(m2, types.int64, m2, m2, m2, m2, types.boolean))
-    return types.FunctionType(evaluate_into_signature(sa_type)), mass, schur
+    ev = types.FunctionType(evaluate_into_signature(sa_type))
+    i8 = types.int64
+    switching = types.UniTuple(i8, 2)(
+        ev,
+        arg["settings"],
+        arg["state"],
+        arg["tol"],
+        arg["out"],
+        i8,
+        types.float64,
+        types.boolean,
+        sa_type,
+        WORKSPACE_TYPE,
+        *(m2,) * 3,
+        *(v1,) * 6,
+        m2,
+        types.int64[::1],
+    )
+    return ev, mass, schur, types.FunctionType(switching)
+
+
+#: the switching-step kernels by their signature and kind (the real one, the stand-in)
+_SWITCHING_KERNELS: dict = {}
+
+
+def _switching_kernel(sig, switching: bool):
+    """The switching part of the fixed step compiled for ``sig``:
+    :func:`~piezowing.solvers.genalpha.switching_step` for a model with switches, else its
+    stand-in :func:`~piezowing.solvers.genalpha.no_switching_step` (a model without switches
+    compiles none of the event location and dense steps). With its C wrapper: the loop gets its
+    address."""
+    key = (sig, switching)
+    kernel = _SWITCHING_KERNELS.get(key)
+    if kernel is None:
+        fn = genalpha.switching_step if switching else genalpha.no_switching_step
+        kernel = njit(sig, cache=True)(fn)
+        _SWITCHING_KERNELS[key] = kernel
+    return kernel
 
 
 def _march_jit(*args):
-    """The JIT-compiled fixed-step loop on ``args`` (its arguments after the three functions),
+    """The JIT-compiled fixed-step loop on ``args`` (its arguments after the four functions),
     compiled once per argument types with an explicit signature (a dispatcher that types its
     arguments itself would link the functions in) and cached on disk like the other kernels."""
     if len(args) != len(genalpha.MARCH_PARAMETERS):
@@ -122,11 +161,15 @@ def _march_jit(*args):
             f"({', '.join(genalpha.MARCH_PARAMETERS)}), got {len(args)}"
         )
     key = tuple(numba.typeof(arg) for arg in args)
+    fn_types = _march_function_types(key)
     kernel = _MARCH_KERNELS.get(key)
     if kernel is None:
-        kernel = njit(_march_function_types(key) + key, cache=True, no_cfunc_wrapper=True)(genalpha._march)
+        kernel = njit(fn_types + key, cache=True, no_cfunc_wrapper=True)(genalpha._march)
         _MARCH_KERNELS[key] = kernel
-    return kernel(system.evaluate_into, system.step_mass_into, linalg.schur_parts, *args)
+    sa = args[genalpha.MARCH_PARAMETERS.index("sa")]
+    switching = bool(np.any(sa.circuit.el_kind == _network.EL_SWITCH))
+    step = _switching_kernel(fn_types[3].signature, switching)
+    return kernel(system.evaluate_into, system.step_mass_into, linalg.schur_parts, step, *args)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -236,7 +279,7 @@ def exports() -> dict:
     vec, mat, ivec = np.zeros(1), np.zeros((1, 1)), np.zeros(1, dtype=np.int64)
     example = dict(
         settings=genalpha.MarchSettings(0.1, 1, 0.1, 0.1, 0.1, 0.1, 0.1, 1, 0.1, 0.1, 1, 1, 1, 0.1, 0.1, True),
-        state=genalpha.MarchState(*(vec,) * 7),
+        state=genalpha.MarchState(*(vec,) * 8, mat, ivec),
         t=0.0,
         n_steps=1,
         tangent=genalpha.StoredTangent(*(mat,) * 6, ivec),
@@ -260,17 +303,19 @@ def exports() -> dict:
         i8,
         sa_type,
     )
-    # the step loop with its three callees bound directly (pycc exports fixed parameter lists)
+    # the step loop with its four callees bound directly (pycc exports fixed parameter lists;
+    # ahead of time every model gets the real switching step)
     direct = numba.njit(genalpha._march)
     src = (
         f"def march({', '.join(params)}):\n"
-        f"    return _direct(evaluate_into, step_mass_into, schur_parts, {', '.join(params)})\n"
+        f"    return _direct(evaluate_into, step_mass_into, schur_parts, switching_step, {', '.join(params)})\n"
     )
     scope = {
         "_direct": direct,
         "evaluate_into": system.evaluate_into,
         "step_mass_into": system.step_mass_into,
         "schur_parts": linalg.schur_parts,
+        "switching_step": numba.njit(genalpha.switching_step),
     }
     exec(src, scope)
     return {

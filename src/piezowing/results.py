@@ -462,7 +462,7 @@ def _network_vars(ds: xr.Dataset, model, res) -> xr.Dataset:
     sw = np.flatnonzero(sa.circuit.el_kind == EL_SWITCH)
     if sw.size:
         # the switches' currents in each stored state's switch states (from the run's event log)
-        state = switch_states(sa, res.t)
+        state = switch_states(sa, res.switch_events, res.t)
         par = sa.circuit.el_par
         G = np.where(state[:, sw] > 0.5, 1.0 / par[sw, 0], par[sw, 1])
         cur[:, sw] = G * ev[:, sw]
@@ -518,15 +518,14 @@ def _network_vars(ds: xr.Dataset, model, res) -> xr.Dataset:
     return ds
 
 
-def switch_states(sa, t) -> np.ndarray:
+def switch_states(sa, events, t) -> np.ndarray:
     """The state of every network element's switch (1 closed, 0 open; 0 for the other elements)
-    at the times ``t`` of a run, from its event log (:mod:`piezowing.piezo.network`, "Switch"):
-    an event at ``t_e`` holds from ``t_e`` on."""
-    c = sa.circuit
+    at the times ``t`` of a run, from the model's initial states and the run's switching events
+    (``DynamicResult.switch_events``; :mod:`piezowing.piezo.network`, "Switch"): an event at
+    ``t_e`` holds from ``t_e`` on."""
     t = np.asarray(t, float)
-    out = np.zeros((t.size, c.el_kind.shape[0]))
-    m = int(min(c.sw_count[0], c.sw_log.shape[0]))
-    for te, k, s in c.sw_log[:m]:
+    out = np.repeat(np.asarray(sa.circuit.sw_state, float)[None, :], t.size, axis=0)
+    for te, k, s in np.asarray(events, float).reshape(-1, 3):
         out[t >= te * (1 - 1e-12), int(k)] = s
     return out
 

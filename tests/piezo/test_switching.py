@@ -96,8 +96,7 @@ def run(sa, t_end, steps_per_period, rho=0.9):
     v0[lay.node] = sa.circuit.node_v0
     res = simulate(sa, lay.zeros(), v0, t_end, GeneralizedAlpha(1.0 / F_HZ / steps_per_period, rho))
     assert res.complete, res.message
-    log = sa.circuit.sw_log[: sa.circuit.sw_count[0]].copy()
-    return res, log
+    return res, res.switch_events
 
 
 def _reference_ac(t_end):

@@ -414,8 +414,6 @@ class ModelBuilder:
             el_par=np.zeros((0, 4)),
             node_v0=np.zeros(0),
             sw_state=np.zeros(0),
-            sw_log=np.zeros((0, 3)),
-            sw_count=np.zeros(1, dtype=np.int64),
         )
         circuit = circuit._replace(**_network_arrays(self.networks))
         n_node = sum(len(nw[1]) for nw in self.networks)
@@ -535,8 +533,6 @@ def _network_arrays(networks) -> dict:
         el_par=np.asarray(par, float).reshape(-1, 4),
         node_v0=np.asarray(v0, float),
         sw_state=np.zeros(len(kind)),
-        sw_log=np.zeros((net.SWITCH_LOG_ROWS if net.EL_SWITCH in kind else 0, 3)),
-        sw_count=np.zeros(1, dtype=np.int64),
     )
 
 

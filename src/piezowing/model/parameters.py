@@ -82,11 +82,9 @@ class CircuitParams(NamedTuple):
     el_ref: np.ndarray  # (nel,) int inductor: its current's index in the ind block; port: the port; source: signal
     el_par: np.ndarray  # (nel, 4) parameters (piezowing.piezo.network: the meaning per kind), SI
     node_v0: np.ndarray  # (n_node,) initial node voltages, V (from the capacitors' initial voltages)
-    # the switches' discrete states (piezowing.piezo.network, "Switch"): the one part of the arrays
-    # a run changes (the step loop, at located switching instants; a run starts them open)
+    # the switches' initial states (piezowing.piezo.network, "Switch"), a run's start: no run
+    # changes them (the step loop evaluates with its own states, MarchState.sw)
     sw_state: np.ndarray  # (nel,) 1.0 closed, 0.0 open (switches; unused for other elements)
-    sw_log: np.ndarray  # (SWITCH_LOG_ROWS or 0, 3) the run's switching events: time (s), element, new state
-    sw_count: np.ndarray  # (1,) int64 events of the run (those beyond the log's rows are counted only)
 
 
 class AeroParams(NamedTuple):

@@ -40,9 +40,11 @@ splits the step there). The control law (``el_ref[k]``: the element it watches):
   then at its peak and the port's energy is in the inductor).
 
 A switch in the state it just entered is not watched until the next step (its control value at
-the switching instant is zero by construction). The events of a run are logged in
-``circuit.sw_log`` (time, element, new state; ``circuit.sw_count[0]`` of them), from which the
-results rebuild each stored state's switch states.
+the switching instant is zero by construction). A model's ``circuit.sw_state`` holds the
+initial states (all open) and no run changes it: the step loop evaluates with the switch states
+of its own state (:class:`piezowing.solvers.genalpha.MarchState`, ``sw``), switches them there
+(:func:`switch_toggle`) and logs the events (time, element, new state), from which the results
+rebuild each stored state's switch states.
 
 **Diode** (a regularized ideal diode: piecewise linear with a rounded corner):
 
@@ -106,7 +108,7 @@ SWITCHING_KINDS = (EL_SWITCH,)
 #: kinds that conduct at DC (a path of these must join every node to ground; a switch's
 #: ``G_off > 0`` conducts while it is open)
 DC_KINDS = (EL_RESISTOR, EL_INDUCTOR, EL_DIODE, EL_CONSTANT_POWER, EL_SWITCH)
-#: rows of a switching model's event log (``circuit.sw_log``); a run with more events logs the first
+#: rows of a switching run's event log (``MarchState.sw_log``); a run with more events logs the first
 SWITCH_LOG_ROWS = 1 << 16
 
 #: time constant of the port rows of a network (s), as the prescribed-voltage rows
@@ -238,16 +240,17 @@ def switch_event_fraction(t0, v0, a0, t1, v1, a1, circuit, signals, layout, arme
 
 
 @njit(cache=True)
-def switch_toggle(k, t, circuit):
-    """Switch ``k`` to its other state at time ``t`` and log the event."""
-    s = 0.0 if circuit.sw_state[k] > 0.5 else 1.0
-    circuit.sw_state[k] = s
-    m = circuit.sw_count[0]
-    if m < circuit.sw_log.shape[0]:
-        circuit.sw_log[m, 0] = t
-        circuit.sw_log[m, 1] = k
-        circuit.sw_log[m, 2] = s
-    circuit.sw_count[0] = m + 1
+def switch_toggle(k, t, sw, log, count):
+    """Switch ``k`` of the run's switch states ``sw`` to its other state at time ``t`` and log
+    the event (``log``: rows time, element, new state; ``count[0]``: events so far)."""
+    s = 0.0 if sw[k] > 0.5 else 1.0
+    sw[k] = s
+    m = count[0]
+    if m < log.shape[0]:
+        log[m, 0] = t
+        log[m, 1] = k
+        log[m, 2] = s
+    count[0] = m + 1
 
 
 @njit(cache=True, no_cpython_wrapper=True, no_cfunc_wrapper=True)

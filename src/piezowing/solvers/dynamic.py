@@ -9,7 +9,7 @@ between two output samples.
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -17,7 +17,7 @@ from ..interrupts import SIGINT, stop_requests
 from ..kernels import march, march_adaptive, mass_columns, nodal_states, powers, residual, signal, tangent_fd_into
 from ..model.parameters import SystemArrays
 from ..piezo.circuits import PORT_PRESCRIBED
-from ..piezo.network import EL_SWITCH
+from ..piezo.network import EL_SWITCH, SWITCH_LOG_ROWS
 from ..system import step_mass_rows
 from .common import SolverError, block_scales, rate_atol, single_thread_blas
 from .genalpha import (
@@ -31,6 +31,7 @@ from .genalpha import (
     StoredTangent,
     Tolerances,
     energy_columns_into,
+    with_switch_states_py,
 )
 from .settings import NewtonSettings
 
@@ -96,6 +97,9 @@ class DynamicResult:
     newton_iterations: int
     signal: int = 0  # the signal that stopped the run (status 3), 0 otherwise
     steady: SteadyStateOutcome | None = None  # the steady-state check's findings, when one was asked for
+    # the circuit networks' switching events (rows: time s, element, new state 1 closed / 0 open;
+    # piezowing.piezo.network, "Switch"), the first SWITCH_LOG_ROWS of the run
+    switch_events: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
 
     @property
     def complete(self) -> bool:
@@ -137,11 +141,12 @@ def _initial_state(sa: SystemArrays, x0, v0, t0_s: float):
     return x, v
 
 
-def _reset_switches(sa: SystemArrays) -> None:
-    """Start a run with every switch open and an empty event log (the loop changes them)."""
-    if sa.circuit.sw_state.shape[0]:
-        sa.circuit.sw_state[:] = 0.0
-        sa.circuit.sw_count[0] = 0
+def _switch_state(sa: SystemArrays) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """A run's own switch states (from the model's initial states, which it does not change), its
+    event log (rows time, element, new state) and event count (``MarchState.sw``, ``sw_log``,
+    ``sw_count``); a model without switches: an empty log."""
+    rows = SWITCH_LOG_ROWS if np.any(sa.circuit.el_kind == EL_SWITCH) else 0
+    return sa.circuit.sw_state.copy(), np.zeros((rows, 3)), np.zeros(1, dtype=np.int64)
 
 
 def simulate(
@@ -176,7 +181,6 @@ def simulate(
     """
     if step_control is not None and steady_state is not None:
         raise ValueError("the steady-state check needs a fixed step (no step_control)")
-    _reset_switches(sa)
     if step_control is not None:
         if np.any(sa.circuit.el_kind == EL_SWITCH):
             raise ValueError(
@@ -244,7 +248,8 @@ def simulate(
             float(newton.refresh_blend),
             bool(energy),
         )
-        state = MarchState(x, v, a, at, a_hist, W, wbuf)
+        sw, sw_log, sw_count = _switch_state(sa)
+        state = MarchState(x, v, a, at, a_hist, W, wbuf, sw, sw_log, sw_count)
         tangent = StoredTangent(S, Di, BDi, DiC, Zref, Mref, flags)
         tol = Tolerances(atol, xs, blocks)
         out = Output(out_t, out_x, out_v, out_a, out_e)
@@ -303,7 +308,9 @@ def simulate(
             # multiple of output_every); a non-finite state (status 2) is not stored
             out_t[i_out] = t
             out_x[i_out], out_v[i_out], out_a[i_out] = x, v, a
-            energy_columns_into(np.array(powers(x, v, a, t, sa), float) if energy else np.zeros(7), W, out_e[i_out])
+            # (in the run's switch states)
+            p_last = powers(x, v, a, t, with_switch_states_py(sa, sw)) if energy else np.zeros(7)
+            energy_columns_into(np.array(p_last, float), W, out_e[i_out])
             i_out += 1
     wall = time.perf_counter() - wall0
     # the stored times on the step grid t0 + k h (the compiled loop accumulates t + h)
@@ -339,6 +346,7 @@ def simulate(
         n_it,
         _stop_signal(status, stop),
         steady,
+        sw_log[: min(int(sw_count[0]), sw_log.shape[0])].copy(),
     )
 
 
@@ -496,7 +504,7 @@ def _simulate_adaptive(sa, x0, v0, t_end_s, integrator, newton, sc, t0_s, progre
             float(sc.shrink),
             float(sc.grow),
         )
-        state = MarchState(x, v, a, at, np.zeros(n), W, wbuf)
+        state = MarchState(x, v, a, at, np.zeros(n), W, wbuf, *_switch_state(sa))
         tol = Tolerances(atol, xs, blocks)
         t = t0_s
         h = integrator.dt_s

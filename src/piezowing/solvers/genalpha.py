@@ -31,7 +31,14 @@ import numpy as np
 from .._jit import njit
 
 from ..piezo.circuits import PORT_CIRCUIT
-from ..piezo.network import EL_CONSTANT_POWER, EL_DIODE, EL_SWITCH, switch_event_fraction, switch_toggle
+from ..piezo.network import (
+    EL_CONSTANT_POWER,
+    EL_DIODE,
+    EL_SWITCH,
+    switch_event_fraction,
+    switch_toggle,
+)
+from ..model.parameters import CircuitParams, SystemArrays
 from ..system import (
     evaluate_energies,
     evaluate_into,
@@ -74,6 +81,38 @@ class GeneralizedAlpha:
         g = 0.5 + af - am
         b = 0.25 * (g + 0.5) ** 2
         return am, af, b, g
+
+
+@njit(cache=True, inline="always")
+def with_switch_states(sa, sw):
+    """The model's arrays ``sa`` with the switch states ``sw`` (a run's, (nel,)) in place of
+    its own (``sa.circuit.sw_state``, the initial states): the arrays a step loop evaluates
+    with. Nothing is copied, and ``sa`` is not changed."""
+    c = sa.circuit
+    circuit = CircuitParams(
+        c.port_B,
+        c.port_Cp,
+        c.port_G,
+        c.port_kind,
+        c.port_sig,
+        c.port_rl,
+        c.rl_R,
+        c.rl_L,
+        c.rl_port,
+        c.el_kind,
+        c.el_a,
+        c.el_b,
+        c.el_ref,
+        c.el_par,
+        c.node_v0,
+        sw,
+    )
+    return SystemArrays(sa.layout, sa.beam, sa.loads, sa.signals, circuit, sa.aero)
+
+
+def with_switch_states_py(sa, sw):
+    """:func:`with_switch_states` for Python callers (the same arrays)."""
+    return sa._replace(circuit=sa.circuit._replace(sw_state=sw))
 
 
 @njit(cache=True, inline="always")  # glue: inlined so its callees are optimized once, in march
@@ -443,8 +482,8 @@ def _step_matrix(Zref, Mnow, Mref, DiCT, beta_s, delta_s, moved, Z, DiCsT, dG):
                         DiCsT[j, r] += f * dG[e, j]
 
 
-@njit(cache=True, inline="always")  # glue: inlined into march
-def _dense_step(
+@njit(cache=True)
+def dense_step(
     ev,
     x,
     v,
@@ -480,7 +519,8 @@ def _dense_step(
     when an iteration does not contract (up to four times). The step loop of a model with
     switches takes it for the two parts of a step split at a switching instant, whose lengths
     differ from the loop's step, and for a step its own iteration fails on (a diode's corner
-    right after a switching) (``Se``, ``Sie``, ``work``: n x n scratch)."""
+    right after a switching) (``Se``, ``Sie``, ``work``: n x n scratch). Called by
+    :func:`switching_step` alone."""
     n = x.shape[0]
     bp = beta * (1.0 - af) / (1.0 - am)
     gp = gamma * (1.0 - af) / (1.0 - am)
@@ -528,6 +568,131 @@ def _dense_step(
     return True
 
 
+def switching_step(
+    ev, settings, state, tol, out, i_out, t, converged, sa, ws, Se, Sie, work_e, vref, g, x1, v1, a1, pw, Qw, armed
+):
+    """The switching part of a fixed step of :func:`_march` for a model with switches, after the
+    loop's own iteration (``converged``: whether it converged; its result in ``x1``, ``v1``,
+    ``a1``): at most three dense steps (:func:`dense_step`), from one call site. Part 0 takes the
+    step again with Newton's full tangent when the loop's iteration failed; then, if an armed
+    switch's control value changes sign over the step (``armed``: the switches watched), parts 1
+    and 2 take it again in two parts, to the switching instant and from it, recording the state
+    at the instant (its works, and an extra output row) and toggling the switch between them.
+
+    Returns (code, i_out): code -1 the step failed, 0 nothing done (``x1``, ``v1``, ``a1`` hold
+    the loop's step), 1 the step retried (its result in ``x1``, ``v1``, ``a1``), 2 the step split
+    (the state advanced to its end, committed). With 1 and 2 the stored tangent is to be
+    replaced. A kernel of its own, which the loop receives as a first-class function
+    (``switch_fn``): the compiled layer passes :func:`no_switching_step` to the loops of models
+    without switches, whose first run then compiles none of this.
+    """
+    h, _, am, af, beta, gamma, rtol, max_iter, _, kappa, _, _, _, _, _, energy = settings
+    x, v, a, at, _, W, wbuf, sw, sw_log, sw_count = state
+    atol, xscale, _ = tol
+    out_t, out_x, out_v, out_a, out_e = out
+    n = x.shape[0]
+    t1 = t + h
+    code = 0
+    k_sw = -1
+    t_sw = t1
+    for part in range(3):
+        if part == 0 and converged:
+            ok = True
+        elif part > 0 and k_sw < 0:
+            break
+        else:
+            # part 0: the whole step with Newton's full tangent, rebuilt at the iterate (its
+            # result in x1, v1, a1); part 1: to the instant, a generalized-alpha step; part 2:
+            # from it, with the switch in its new state, a backward-Euler step (alpha_m =
+            # alpha_f = 0, beta = 1/2, gamma = 1; its At is its A), whose local error is
+            # O(hs^2): it restarts the integration (the accelerations of the other switch
+            # state are not this one's: a node voltage jumps, an inductor's current starts to
+            # ramp); the generalized-alpha step would take the old state's rates for half the
+            # part and shift the next switching instant by ~hs/2, a first-order error
+            hs = h if part == 0 else (t_sw - t if part == 1 else t1 - t)
+            restart = part == 2
+            ok = True
+            if hs > 1e-9 * h:
+                ok = dense_step(
+                    ev,
+                    x,
+                    v,
+                    a,
+                    at,
+                    t,
+                    hs,
+                    0.0 if restart else am,
+                    0.0 if restart else af,
+                    0.5 if restart else beta,
+                    1.0 if restart else gamma,
+                    Se,
+                    Sie,
+                    work_e,
+                    xscale,
+                    atol,
+                    rtol,
+                    vref,
+                    max_iter,
+                    kappa,
+                    sa,
+                    ws,
+                    g,
+                    x1,
+                    v1,
+                    a1,
+                    pw,
+                    part > 0,
+                )
+                if part > 0:
+                    t = t + hs
+            elif part > 0:
+                t = t_sw if part == 1 else t1
+            code = 1 if part == 0 else 2  # a fresh stored tangent at the next step
+        if part == 0:
+            if not ok:
+                return -1, i_out
+            th_sw, k_sw = switch_event_fraction(t, v, a, t1, v1, a1, sa.circuit, sa.signals, sa.layout, armed)
+            for k in range(armed.shape[0]):
+                armed[k] = 1
+            t_sw = t + th_sw * h
+        elif not ok:
+            return -1, i_out
+        elif part == 1:
+            # the state at the instant: its works, stored (the output's extra row), then the switch
+            i_out = _record(
+                ev,
+                x,
+                v,
+                a,
+                t,
+                W,
+                wbuf,
+                sa,
+                out_t,
+                out_x,
+                out_v,
+                out_a,
+                out_e,
+                i_out,
+                n < 0,
+                energy,
+                ws,
+                pw,
+                Qw,
+            )
+            switch_toggle(k_sw, t, sw, sw_log, sw_count)
+            armed[k_sw] = 0
+    return code, i_out
+
+
+def no_switching_step(
+    ev, settings, state, tol, out, i_out, t, converged, sa, ws, Se, Sie, work_e, vref, g, x1, v1, a1, pw, Qw, armed
+):
+    """:func:`switching_step`'s stand-in for the loop of a model without switches (which never
+    calls it): its signature, no code."""
+    return 0 if converged else -1, i_out
+
+
 class MarchSettings(NamedTuple):
     """The fixed-step loop's settings, fixed over a run (:func:`_march`)."""
 
@@ -561,6 +726,11 @@ class MarchState(NamedTuple):
     W: np.ndarray  # (6,) the works of the six groups of work forces (system.work_forces_into), cumulative
     wbuf: np.ndarray  # (7 n,) the work forces (6 n) and the coordinates (n) at the end of the last step;
     # NaN in the last entry: not yet evaluated (the loop evaluates them at its start)
+    # the circuit networks' switches (piezowing.piezo.network, "Switch"), the discrete part of the
+    # state: the fixed-step loop switches them at located instants and logs the events
+    sw: np.ndarray  # (nel,) 1.0 closed, 0.0 open (switches; unused for other elements)
+    sw_log: np.ndarray  # (rows, 3) the run's switching events: time (s), element, new state
+    sw_count: np.ndarray  # (1,) int64 events of the run (those beyond the log's rows are counted only)
 
 
 class StoredTangent(NamedTuple):
@@ -614,16 +784,17 @@ class Output(NamedTuple):
     e: np.ndarray  # (rows, 7) kinetic, strain, electric, W_ext, W_damp, W_load, W_source
 
 
-def _march(ev, mass_fn, schur_fn, settings, state, t, n_steps, tangent, tol, out, i_out, sa):
+def _march(ev, mass_fn, schur_fn, switch_fn, settings, state, t, n_steps, tangent, tol, out, i_out, sa):
     """Advance ``n_steps`` steps from time ``t`` in place. Returns (status, steps_done, t, i_out,
     n_refresh, n_iter).
 
     ``settings`` (:class:`MarchSettings`), ``state`` (:class:`MarchState`, advanced in place),
     ``tangent`` (:class:`StoredTangent`, kept from chunk to chunk), ``tol``
     (:class:`Tolerances`), ``out`` (:class:`Output`, filled from row ``i_out``); ``ev``,
-    ``mass_fn`` and ``schur_fn`` are :func:`~piezowing.system.evaluate_into`,
-    :func:`~piezowing.system.step_mass_into` and :func:`~piezowing.solvers.linalg.schur_parts`
-    (passed in so that the compiled layer can bind them directly or through pointers).
+    ``mass_fn``, ``schur_fn`` and ``switch_fn`` are :func:`~piezowing.system.evaluate_into`,
+    :func:`~piezowing.system.step_mass_into`, :func:`~piezowing.solvers.linalg.schur_parts` and
+    :func:`switching_step` (:func:`no_switching_step` for a model without switches; passed in
+    so that the compiled layer can bind them directly or through pointers).
 
     status: 0 ok, 1 Newton failed, 2 non-finite state. Without ``energy`` the energy terms are not
     evaluated (zeros stored; a run that only needs the motion saves ~a third of a residual per step).
@@ -660,11 +831,14 @@ def _march(ev, mass_fn, schur_fn, settings, state, t, n_steps, tangent, tol, out
 
     With switches in a circuit network (:mod:`piezowing.piezo.network`, "Switch"), each
     converged step is checked for a switching instant (a sign change of a watched control
-    value, :func:`~piezowing.piezo.network.switch_event_fraction`); a step with one is taken
-    again in two parts by :func:`_dense_step`, a generalized-alpha part to the secant's instant
+    value, :func:`~piezowing.piezo.network.switch_event_fraction`; :func:`switching_step`); a
+    step with one is taken again in two parts by :func:`dense_step`, a generalized-alpha part to the secant's instant
     and, after the switch toggles, a backward-Euler part to the step's end (docs/theory.md,
     "Switches and SSHI"), and the stored tangent is replaced at the next step. Such a model also
-    retries a step that its iteration cannot converge with :func:`_dense_step`.
+    retries a step that its iteration cannot converge with :func:`dense_step`. The switch states
+    and the event log are the run's (``state.sw``, ``sw_log``, ``sw_count``); the network rows
+    evaluate with them in place of the model's initial states (``sa.circuit.sw_state``), which no
+    run changes.
     """
     (
         h,
@@ -684,7 +858,10 @@ def _march(ev, mass_fn, schur_fn, settings, state, t, n_steps, tangent, tol, out
         blend,
         energy,
     ) = settings
-    x, v, a, at, a_hist, W, wbuf = state
+    x, v, a, at, a_hist, W, wbuf, sw, sw_log, sw_count = state
+    # the run's switch states, which the network rows read: the model's arrays with them
+    # (``sa.circuit.sw_state``, the model's initial states, is never changed)
+    sa = with_switch_states(sa, sw)
     S, Di, BDi, DiC, Zref, Mref, flags = tangent
     atol, xscale, block_start = tol
     out_t, out_x, out_v, out_a, out_e = out
@@ -898,165 +1075,61 @@ def _march(ev, mass_fn, schur_fn, settings, state, t, n_steps, tangent, tol, out
             if converged:
                 break
             need_refresh = True
-        if not converged and n_sw > 0:
-            # a model with switches: the step once more with Newton's full tangent, rebuilt at the
-            # iterate (its result in x1, v1, a1), and a fresh stored tangent after it
-            converged = _dense_step(
+        # a model with switches (see the docstring): the step again when the loop's iteration
+        # failed, and a step with a switching instant in two parts, by dense steps (a kernel of
+        # its own, passed in: the loops of models without switches get a stand-in)
+        k_sw = 0
+        if n_sw > 0:
+            k_sw, i_out = switch_fn(
                 ev,
-                x,
-                v,
-                a,
-                at,
+                settings,
+                state,
+                tol,
+                out,
+                i_out,
                 t,
-                h,
-                am,
-                af,
-                beta,
-                gamma,
+                converged,
+                sa,
+                ws,
                 Se,
                 Sie,
                 work_e,
-                xscale,
-                atol,
-                rtol,
                 vref,
-                max_iter,
-                kappa,
-                sa,
-                ws,
                 g,
                 x1,
                 v1,
                 a1,
                 pw,
-                n < 0,
+                Qw,
+                armed,
             )
-            need_refresh = True
-            fresh = True
+            converged = k_sw >= 0
+            if k_sw > 0:
+                # a fresh stored tangent at the next step
+                need_refresh = True
+                fresh = True
         if not converged:
             return 1, step, t, i_out, n_refresh, n_iter_total
         if it_used > refresh_after:
             need_refresh = True
         if it_used > mass_after:
             mass_due = True
-        if n_sw > 0:
-            th_sw, k_sw = switch_event_fraction(t, v, a, t1, v1, a1, sa.circuit, sa.signals, sa.layout, armed)
-            for k in range(armed.shape[0]):
-                armed[k] = 1
-            if k_sw >= 0:
-                # a switching instant within the step: the step again in two parts, to the instant
-                # and from it with the switch in its new state (each with its own full tangent),
-                # then a fresh stored tangent for the loop's next step
-                t_sw = t + th_sw * h
-                for part in range(2):
-                    hs = t_sw - t if part == 0 else t1 - t
-                    # the part after the instant restarts the integration (the accelerations of the
-                    # other switch state are not this one's: a node voltage jumps, an inductor's
-                    # current starts to ramp): a backward-Euler step (alpha_m = alpha_f = 0,
-                    # beta = 1/2, gamma = 1; its At is its A), whose local error is O(hs^2).
-                    # The generalized-alpha step would take the old state's rates for half the
-                    # part and shift the next switching instant by ~hs/2, a first-order error
-                    c_am = am if part == 0 else 0.0
-                    c_af = af if part == 0 else 0.0
-                    c_beta = beta if part == 0 else 0.5
-                    c_gamma = gamma if part == 0 else 1.0
-                    if hs > 1e-9 * h:
-                        if not _dense_step(
-                            ev,
-                            x,
-                            v,
-                            a,
-                            at,
-                            t,
-                            hs,
-                            c_am,
-                            c_af,
-                            c_beta,
-                            c_gamma,
-                            Se,
-                            Sie,
-                            work_e,
-                            xscale,
-                            atol,
-                            rtol,
-                            vref,
-                            max_iter,
-                            kappa,
-                            sa,
-                            ws,
-                            g,
-                            x1,
-                            v1,
-                            a1,
-                            pw,
-                            n >= 0,
-                        ):
-                            return 1, step, t, i_out, n_refresh, n_iter_total
-                        t = t + hs
-                    else:
-                        t = t_sw if part == 0 else t1
-                    if part == 0:
-                        i_out = _record(
-                            ev,
-                            x,
-                            v,
-                            a,
-                            t,
-                            W,
-                            wbuf,
-                            sa,
-                            out_t,
-                            out_x,
-                            out_v,
-                            out_a,
-                            out_e,
-                            i_out,
-                            n < 0,
-                            energy,
-                            ws,
-                            pw,
-                            Qw,
-                        )
-                        switch_toggle(k_sw, t, sa.circuit)
-                        armed[k_sw] = 0
-                t = t1
-                for i in range(n):
-                    a_hist[i] = 0.0 if predictor == 3 else a[i]
-                    if not math.isfinite(x[i]) or not math.isfinite(v[i]):
-                        return 2, step + 1, t, i_out, n_refresh, n_iter_total
-                need_refresh = True
-                fresh = True
-                i_out = _record(
-                    ev,
-                    x,
-                    v,
-                    a,
-                    t,
-                    W,
-                    wbuf,
-                    sa,
-                    out_t,
-                    out_x,
-                    out_v,
-                    out_a,
-                    out_e,
-                    i_out,
-                    (step + 1) % out_every == 0,
-                    energy,
-                    ws,
-                    pw,
-                    Qw,
-                )
-                continue
         finite = True
-        for i in range(n):
-            at[i] = ((1.0 - af) * a1[i] + af * a[i] - am * at[i]) / (1.0 - am)
-            a_hist[i] = a1[i] - a_pred[i] if predictor == 3 else a[i]
-            x[i] = x1[i]
-            v[i] = v1[i]
-            a[i] = a1[i]
-            if not math.isfinite(x[i]) or not math.isfinite(v[i]):
-                finite = False
+        if k_sw == 2:
+            # a split step: the state is the second part's (committed by the dense steps)
+            for i in range(n):
+                a_hist[i] = 0.0 if predictor == 3 else a[i]
+                if not math.isfinite(x[i]) or not math.isfinite(v[i]):
+                    finite = False
+        else:
+            for i in range(n):
+                at[i] = ((1.0 - af) * a1[i] + af * a[i] - am * at[i]) / (1.0 - am)
+                a_hist[i] = a1[i] - a_pred[i] if predictor == 3 else a[i]
+                x[i] = x1[i]
+                v[i] = v1[i]
+                a[i] = a1[i]
+                if not math.isfinite(x[i]) or not math.isfinite(v[i]):
+                    finite = False
         t = t1
         if not finite:
             return 2, step + 1, t, i_out, n_refresh, n_iter_total
@@ -1084,9 +1157,9 @@ def _march(ev, mass_fn, schur_fn, settings, state, t, n_steps, tangent, tol, out
     return 0, n_steps, t, i_out, n_refresh, n_iter_total
 
 
-#: the fixed-step loop's arguments after its three functions (the compiled layer, piezowing.kernels,
+#: the fixed-step loop's arguments after its four functions (the compiled layer, piezowing.kernels,
 #: types and exports it by these names)
-MARCH_PARAMETERS = tuple(inspect.signature(_march).parameters)[3:]
+MARCH_PARAMETERS = tuple(inspect.signature(_march).parameters)[4:]
 
 
 @dataclass(frozen=True)
@@ -1146,7 +1219,7 @@ def march_adaptive(settings, state, t, h, t_stop, tol, out, i_out, max_steps, sa
         shrink,
         grow,
     ) = settings
-    x, v, a, at, _, W, wbuf = state
+    x, v, a, at, _, W, wbuf, _, _, _ = state
     atol, xscale, block_start = tol
     out_t, out_x, out_v, out_a, out_e = out
     n = x.shape[0]
