@@ -71,6 +71,9 @@ class CircuitParams(NamedTuple):
     port_kind: np.ndarray  # (np,) int PORT_NETWORK or PORT_PRESCRIBED
     port_sig: np.ndarray  # (np,) int prescribed-voltage signal
     port_rl: np.ndarray  # (np,) int index of the port's R-L branch, or -1
+    # rate feedback on a prescribed port (:func:`piezowing.piezo.circuits.feedback_voltage`)
+    port_fb_gain: np.ndarray  # (np,) gain, Ohm: volts per ampere of the port's current B_p . epsdot (0: none)
+    port_fb_vmax: np.ndarray  # (np,) saturation, V (inf: none)
     rl_R: np.ndarray  # (nrl,) resistance, Ohm
     rl_L: np.ndarray  # (nrl,) inductance, H
     rl_port: np.ndarray  # (nrl,) int port of each branch
@@ -83,7 +86,8 @@ class CircuitParams(NamedTuple):
     el_par: np.ndarray  # (nel, 4) parameters (piezowing.piezo.network: the meaning per kind), SI
     node_v0: np.ndarray  # (n_node,) initial node voltages, V (from the capacitors' initial voltages)
     # the switches' initial states (piezowing.piezo.network, "Switch"), a run's start: no run
-    # changes them (the step loop evaluates with its own states, MarchState.sw)
+    # changes them (the step loop evaluates with its own states, MarchState.sw; a new field here
+    # joins the list in piezowing.solvers.genalpha.with_switch_states)
     sw_state: np.ndarray  # (nel,) 1.0 closed, 0.0 open (switches; unused for other elements)
 
 

@@ -6,7 +6,9 @@ capacitance ``C_p``; its coordinate is the flux linkage, whose rate is the port 
 
 * strains:  ``- sum_p B_p v_p``  (the converse piezoelectric effect, :func:`coupling_add`)
 * port (network):  ``B_p . epsdot + C_p vdot_p + sum_q G_pq v_q + i_rl(p)``  (charge balance)
-* port (prescribed voltage):  ``(C_p / tau) (v_p - lf u_p(t))``, ``tau`` = :data:`TAU_PRESCRIBED_S`
+* port (prescribed voltage):  ``(C_p / tau) (v_p - lf u_p(t) - v_fb,p)``, ``tau`` = :data:`TAU_PRESCRIBED_S`,
+  with the rate feedback ``v_fb,p`` of an actively driven port (:func:`feedback_voltage`; zero
+  without)
 * R-L branch ``k`` on port ``p``:  ``L_k di_k/dt + R_k i_k - v_p``
 * port in a circuit network: the network's row (:mod:`piezowing.piezo.network`)
 
@@ -14,6 +16,10 @@ The resistive network ``G`` holds loads across single ports and across ports wir
 """
 
 from __future__ import annotations
+
+import math
+
+import numpy as np
 
 from .._jit import njit
 from ..loads.signals import signal
@@ -30,6 +36,58 @@ PORT_CIRCUIT = 2
 TAU_PRESCRIBED_S = 1.0e-3
 
 
+#: a port's equation at a static equilibrium (no current flows): it keeps its charge (open:
+#: ``B_p . (eps - eps0) + C_p v_p = 0``), it is discharged through its load (``C_p v_p = 0``), or
+#: its voltage is prescribed (the prescribed-voltage row)
+STATIC_OPEN, STATIC_DISCHARGED, STATIC_PRESCRIBED = 0, 1, 2
+
+
+def static_port_modes(circuit) -> np.ndarray:
+    """Each port's equation at a static equilibrium (:data:`STATIC_OPEN`, ...): prescribed ports
+    hold their voltage, a port with a load network (conductance or R-L branch) is discharged,
+    any other port is open."""
+    npo = circuit.port_kind.shape[0]
+    loaded = np.any(np.reshape(circuit.port_G, (npo, npo)) != 0, axis=1) | (circuit.port_rl >= 0)
+    modes = np.where(loaded, STATIC_DISCHARGED, STATIC_OPEN).astype(np.int64)
+    modes[circuit.port_kind == PORT_PRESCRIBED] = STATIC_PRESCRIBED
+    return modes
+
+
+@njit(cache=True, no_cpython_wrapper=True, no_cfunc_wrapper=True)
+def static_port_rows_into(t, lf, y, ns, modes, circuit, signals, eps0, r, K):
+    """The ports' rows of the static equilibrium (unknowns ``y`` = strains, then port voltages)
+    into ``r[ns:]`` and, unless ``K`` is empty, their derivatives into ``K[ns:, :]`` (every entry
+    of those rows written)."""
+    m = y.shape[0]
+    tangent = K.shape[0] > 0
+    for p in range(m - ns):
+        i = ns + p
+        if tangent:
+            for j in range(m):
+                K[i, j] = 0.0
+        vp = y[i]
+        Cp = circuit.port_Cp[p]
+        if modes[p] == STATIC_PRESCRIBED:
+            u = lf * signal(circuit.port_sig[p], t, signals)
+            r[i] = Cp / TAU_PRESCRIBED_S * (vp - u)
+            if tangent:
+                K[i, i] = Cp / TAU_PRESCRIBED_S
+        elif modes[p] == STATIC_DISCHARGED:
+            r[i] = Cp * vp
+            if tangent:
+                K[i, i] = Cp
+        else:
+            Bp = circuit.port_B[p]
+            acc = Cp * vp
+            for j in range(ns):
+                acc += Bp[j] * (y[j] - eps0[j])
+            r[i] = acc
+            if tangent:
+                for j in range(ns):
+                    K[i, j] = Bp[j]
+                K[i, i] = Cp
+
+
 @njit(cache=True, no_cpython_wrapper=True, no_cfunc_wrapper=True)
 def coupling_add(circuit, layout, v, r):
     """Add the ports' converse coupling ``- sum_p B_p v_p`` to the strain rows of ``r``."""
@@ -43,6 +101,28 @@ def coupling_add(circuit, layout, v, r):
 
 
 @njit(cache=True, no_cpython_wrapper=True, no_cfunc_wrapper=True)
+def feedback_voltage(p, v, circuit, ns):
+    """The rate feedback of port ``p``: an amplifier drives it with ``-g i_p`` (``g`` =
+    ``port_fb_gain``, Ohm), ``i_p = B_p . epsdot`` the port's own current at zero voltage (what a
+    charge amplifier across the harvester measures: collocated feedback of the strain rate under
+    it), saturated smoothly at ``V_max`` = ``port_fb_vmax``: ``V_max tanh(-g i_p / V_max)``. The
+    force on the strains ``B_p v_p = -g B_p (B_p . epsdot)`` opposes the motion: it damps. Zero for
+    a port without feedback."""
+    g = circuit.port_fb_gain[p]
+    if g == 0.0:
+        return 0.0
+    i_p = 0.0
+    Bp = circuit.port_B[p]
+    for i in range(ns):
+        i_p += Bp[i] * v[i]
+    u = -g * i_p
+    vmax = circuit.port_fb_vmax[p]
+    if math.isfinite(vmax):
+        u = vmax * math.tanh(u / vmax)
+    return u
+
+
+@njit(cache=True, no_cpython_wrapper=True, no_cfunc_wrapper=True)
 def circuit_rows_into(t, lf, v, a, circuit, signals, layout, r):
     """The port and R-L rows of the residual into ``r`` (the whole state's residual vector)."""
     ns = layout.n_strain
@@ -52,7 +132,7 @@ def circuit_rows_into(t, lf, v, a, circuit, signals, layout, r):
     for p in range(npo):
         vp = v[p0 + p]
         if circuit.port_kind[p] == PORT_PRESCRIBED:
-            u = lf * signal(circuit.port_sig[p], t, signals)
+            u = lf * signal(circuit.port_sig[p], t, signals) + feedback_voltage(p, v, circuit, ns)
             r[p0 + p] = circuit.port_Cp[p] / TAU_PRESCRIBED_S * (vp - u)
         elif circuit.port_kind[p] == PORT_NETWORK:
             Bp = circuit.port_B[p]

@@ -96,6 +96,8 @@ def with_switch_states(sa, sw):
         c.port_kind,
         c.port_sig,
         c.port_rl,
+        c.port_fb_gain,
+        c.port_fb_vmax,
         c.rl_R,
         c.rl_L,
         c.rl_port,
