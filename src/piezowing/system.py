@@ -41,7 +41,12 @@ from .piezo.circuits import (
     electrical_energy_powers,
     static_port_rows_into,
 )
-from .piezo.network import network_energy_powers, network_rows_into, network_work_forces_into
+from .piezo.network import (
+    network_energy_powers,
+    network_rows_into,
+    network_work_forces_into,
+    node_difference_voltage,
+)
 
 __all__ = [
     "EvalRequest",
@@ -346,6 +351,10 @@ def evaluate_into(x, v, a, t, lf, sa, req, xscale, S, pw, ws):
     # the elements upstream still hold the unperturbed values. One call site of the residual
     # body: the kernel holds one inlined copy of it.
     n_first = max(j1 - ns, 0)
+    # node-voltage columns: a step within the diodes' corners (node_difference_voltage)
+    dv_node = node_difference_voltage(sa.circuit) if j1 > ns else np.inf
+    n0 = sa.layout.node_start
+    n1 = sa.layout.ind_start
     for k in range(1 + max(j1, 0)):
         if k == 0:
             j = -1
@@ -373,6 +382,8 @@ def evaluate_into(x, v, a, t, lf, sa, req, xscale, S, pw, ws):
                 h = max(h, 1.0e-7 * abs(v[j]) / cv)
             if cx == 0.0 and cv == 0.0:
                 h = 1.0 / ca  # dr/dA alone: the residual is linear in A, a unit step is exact
+            elif n0 <= j < n1 and cv * h > dv_node:
+                h = dv_node / cv
             xp[j] = x[j] + cx * h
             vp[j] = v[j] + cv * h
             ap[j] = a[j] + ca * h

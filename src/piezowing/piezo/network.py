@@ -127,6 +127,59 @@ def diode_current(u, vf, ron, goff, vs):
     return goff * u + w * w / (4.0 * vs * ron), goff + w / (2.0 * vs * ron)
 
 
+#: the tangent's difference step of a node voltage, as a fraction of the narrowest diode corner
+#: half-width ``V_s`` (:func:`node_difference_voltage`)
+NODE_DIFFERENCE_FRACTION = 1.0e-2
+
+
+@njit(cache=True, inline="always")
+def node_difference_voltage(circuit):
+    """The largest perturbation (V) of a node voltage in the tangent's one-sided differences:
+    ``NODE_DIFFERENCE_FRACTION`` times the narrowest diode corner half-width ``V_s`` (``inf``
+    without diodes). A larger step would difference a diode across its corner: a secant of the
+    two sides instead of its conductance, and one that differs between the columns of its two
+    nodes (one perturbs into conduction, the other away from it). The conductance error of the
+    quadratic corner is then at most ``NODE_DIFFERENCE_FRACTION / (2 R_on)``."""
+    dv = np.inf
+    for k in range(circuit.el_kind.shape[0]):
+        if circuit.el_kind[k] == EL_DIODE:
+            d = NODE_DIFFERENCE_FRACTION * circuit.el_par[k, 3]
+            if d < dv:
+                dv = d
+    return dv
+
+
+@njit(cache=True, inline="always")
+def diode_step_fraction(circuit, n0, v, g, cv):
+    """The fraction ``lam`` (0, 1] of a Newton update of the rates ``dV = -cv g`` that carries no
+    diode across its whole corner: a diode whose branch voltage is outside the corner on one side
+    (``|u - V_f| >= V_s``) and would end beyond its other edge stops at that edge
+    (``u - V_f = +-V_s``); 1.0 when none would (and for networks without diodes). The damped
+    Newton update of the step loop (docs/theory.md, "Newton at a diode's corner")."""
+    lam = 1.0
+    for k in range(circuit.el_kind.shape[0]):
+        if circuit.el_kind[k] != EL_DIODE:
+            continue
+        ka = circuit.el_a[k]
+        kb = circuit.el_b[k]
+        z = _node_v(v, n0, ka) - _node_v(v, n0, kb) - circuit.el_par[k, 0]
+        du = 0.0
+        if ka >= 0:
+            du -= cv * g[n0 + ka]
+        if kb >= 0:
+            du += cv * g[n0 + kb]
+        vs = circuit.el_par[k, 3]
+        if z <= -vs and z + du > vs:
+            f = (vs - z) / du
+        elif z >= vs and z + du < -vs:
+            f = (-vs - z) / du
+        else:
+            continue
+        if f < lam:
+            lam = f
+    return lam
+
+
 @njit(cache=True)
 def constant_power_current(u, p, vcut, vw):
     """(current, conductance di/du) of the constant-power load at voltage ``u`` (module docstring)."""

@@ -32,6 +32,7 @@ from .._jit import njit
 
 from ..piezo.circuits import PORT_CIRCUIT
 from ..piezo.network import (
+    diode_step_fraction,
     EL_CONSTANT_POWER,
     EL_DIODE,
     EL_SWITCH,
@@ -165,17 +166,25 @@ def broyden_pass(A, u, w, pending, r, s, g, wn, want_w):
 
 
 @njit(cache=True, inline="always")  # glue: inlined into both Newton loops
-def _apply_increment(g, x1, v1, a1, cx, cv, atol, rtol, vref, s, i_abs0, i_abs1):
-    """A Newton update ``dA = -g`` (X and V follow by the integrator's coefficients), stored in
-    ``s``; returns the weighted RMS of the rate increment ``cv dA`` (the convergence measure).
+def _apply_increment(g, x1, v1, a1, cx, cv, atol, rtol, vref, s, i_abs0, i_abs1, circuit):
+    """A Newton update ``dA = -lam g`` (X and V follow by the integrator's coefficients), stored in
+    ``s``; returns (the weighted RMS of the rate increment ``cv dA``, the convergence measure;
+    ``lam``).
+
+    ``lam`` (:func:`~piezowing.piezo.network.diode_step_fraction`, 1.0 without diodes) damps an
+    update that would carry a diode across its whole corner to the corner's far edge: the
+    tangent the update came from has the conductance of the side it left (``G_off`` or
+    ``1 / R_on``, eight decades apart for the defaults), which a step taken from the other side
+    cannot contract with; the caller rebuilds the tangent there (:func:`dense_step`) or goes on.
 
     Unknowns ``i_abs0 <= i < i_abs1`` (the circuit networks' node voltages) are judged by their
     absolute tolerance alone: a conducting diode turns a node-voltage error ``d`` into a current
     error ``d / R_on``, which a tolerance relative to the node voltages would leave far too large."""
     n = g.shape[0]
     err = 0.0
+    lam = diode_step_fraction(circuit, i_abs0, v1, g, cv)
     for i in range(n):
-        da = -g[i]
+        da = -lam * g[i]
         s[i] = da
         a1[i] += da
         x1[i] += cx * da
@@ -183,7 +192,7 @@ def _apply_increment(g, x1, v1, a1, cx, cv, atol, rtol, vref, s, i_abs0, i_abs1)
         rel = 0.0 if i_abs0 <= i < i_abs1 else rtol * max(abs(v1[i]), vref[i])
         e_i = cv * da / (atol[i] + rel)
         err += e_i * e_i
-    return math.sqrt(err / n)
+    return math.sqrt(err / n), lam
 
 
 @njit(cache=True, inline="always")  # glue: inlined into both Newton loops
@@ -269,11 +278,16 @@ def _newton(x1, v1, a1, t1, cx, cv, Sinv, atol, rtol, vref, max_iter, contractio
                 f = 1.0 - wr / den
                 for i in range(n):
                     g[i] *= f
-        err = _apply_increment(
-            g, x1, v1, a1, cx, cv, atol, rtol, vref, s_old, sa.layout.node_start, sa.layout.ind_start
+        err, lam = _apply_increment(
+            g, x1, v1, a1, cx, cv, atol, rtol, vref, s_old, sa.layout.node_start, sa.layout.ind_start, sa.circuit
         )
         if it == 0:
             err0 = err
+        if lam < 1.0:
+            # a damped update (a diode stopped at its corner's edge): not a converged one, and the
+            # contraction is measured again from the next
+            prev_err = 1e300
+            continue
         stop, converged, improved = _newton_verdict(it, err, prev_err, err0, contraction, kappa)
         if stop:
             its = it + 1
@@ -412,9 +426,14 @@ def _newton_schur(
         r = evaluate_residual(ev, x1, v1, a1, t1, 1.0, sa, ws)
         schur_solve_columns_into(r, ns, LU, piv, Di, BDiT, DiCT, env_Di, g)
         # the increment overwrites g (the next iteration solves into it again)
-        err = _apply_increment(g, x1, v1, a1, cx, cv, atol, rtol, vref, g, sa.layout.node_start, sa.layout.ind_start)
+        err, lam = _apply_increment(
+            g, x1, v1, a1, cx, cv, atol, rtol, vref, g, sa.layout.node_start, sa.layout.ind_start, sa.circuit
+        )
         if it == 0:
             err0 = err
+        if lam < 1.0:
+            prev_err = 1e300  # a damped update (as in _newton)
+            continue
         stop, converged, improved = _newton_verdict(it, err, prev_err, err0, contraction, kappa)
         if stop:
             its = it + 1
@@ -535,7 +554,7 @@ def dense_step(
         x1[i] = x[i] + hs * v[i] + hs * hs * (0.5 - beta) * at[i] + hs * hs * beta * at1
         v1[i] = v[i] + hs * (1.0 - gamma) * at[i] + hs * gamma * at1
     converged = False
-    for _outer in range(4):
+    for _outer in range(8):
         # n < 0: a run-time False (a literal would compile another specialization)
         ev(x1, v1, a1, t1, 1.0, sa, tangent_request(n, cx, cv, 1.0, n < 0), xscale, Se, pw, ws)
         if not inverse_into(Se, Sie, work):
@@ -549,11 +568,15 @@ def dense_step(
                 for j in range(n):
                     acc += Sie[i, j] * r[j]
                 g[i] = acc
-            err = _apply_increment(
-                g, x1, v1, a1, cx, cv, atol, rtol, vref, g, sa.layout.node_start, sa.layout.ind_start
+            err, lam = _apply_increment(
+                g, x1, v1, a1, cx, cv, atol, rtol, vref, g, sa.layout.node_start, sa.layout.ind_start, sa.circuit
             )
             if it == 0:
                 err0 = err
+            if lam < 1.0:
+                # a diode stopped at its corner's edge: the tangent is rebuilt there (that of the
+                # side it left cannot contract on this one)
+                break
             stop, converged, _ = _newton_verdict(it, err, prev_err, err0, 0.5, kappa)
             if stop:
                 break
