@@ -249,6 +249,7 @@ def _newton(x1, v1, a1, t1, cx, cv, Sinv, atol, rtol, vref, max_iter, contractio
     converged = False
     improved = False
     its = max_iter
+    k_eff = 0  # iterations since the last damped update (the verdict's count)
     for it in range(max_iter):
         r = evaluate_residual(evaluate_into, x1, v1, a1, t1, 1.0, sa, ws)
         want_w = broyden and it > 0
@@ -285,10 +286,12 @@ def _newton(x1, v1, a1, t1, cx, cv, Sinv, atol, rtol, vref, max_iter, contractio
             err0 = err
         if lam < 1.0:
             # a damped update (a diode stopped at its corner's edge): not a converged one, and the
-            # contraction is measured again from the next
-            prev_err = 1e300
+            # verdict starts again from the next (its rate and contraction tests need two
+            # undamped iterations)
+            k_eff = 0
             continue
-        stop, converged, improved = _newton_verdict(it, err, prev_err, err0, contraction, kappa)
+        stop, converged, improved = _newton_verdict(k_eff, err, prev_err, err0, contraction, kappa)
+        k_eff += 1
         if stop:
             its = it + 1
             break
@@ -422,6 +425,7 @@ def _newton_schur(
     converged = False
     improved = False
     its = max_iter
+    k_eff = 0  # iterations since the last damped update (the verdict's count)
     for it in range(max_iter):
         r = evaluate_residual(ev, x1, v1, a1, t1, 1.0, sa, ws)
         schur_solve_columns_into(r, ns, LU, piv, Di, BDiT, DiCT, env_Di, g)
@@ -432,9 +436,10 @@ def _newton_schur(
         if it == 0:
             err0 = err
         if lam < 1.0:
-            prev_err = 1e300  # a damped update (as in _newton)
+            k_eff = 0  # a damped update (as in _newton)
             continue
-        stop, converged, improved = _newton_verdict(it, err, prev_err, err0, contraction, kappa)
+        stop, converged, improved = _newton_verdict(k_eff, err, prev_err, err0, contraction, kappa)
+        k_eff += 1
         if stop:
             its = it + 1
             break
