@@ -369,3 +369,20 @@ def test_cli_exits_2_on_a_bad_network(tmp_path, case_edit, match):
     r = CliRunner().invoke(cli.app, ["run", str(path), "-o", str(tmp_path / "out.nc")])
     assert r.exit_code == 2, r.output
     assert match in r.output
+
+
+@pytest.mark.parametrize("steps_per_period", [4000, 16000])
+def test_bridge_with_the_default_corner_converges_at_small_steps(steps_per_period):
+    """The default 1 uV corner at steps of 5 and 1.25 us (it failed Newton at the diodes' onsets:
+    the node-voltage difference steps of the tangent, ~2e-10 V s / dt, spanned the corner, and
+    an update from one side of it overshot across it; docs/theory.md, "Newton at a diode's
+    corner"). Two half periods: both pairs of diodes start and stop conducting."""
+    sa = bridge(2e-6, 1e5)
+    res = run(sa, 1.0 / F_HZ, steps_per_period=steps_per_period)
+    e = res.energy
+    stored = e[:, 0] + e[:, 1] + e[:, 2]
+    bal = (stored - stored[0]) - (e[:, 3] - e[:, 4] - e[:, 5] + e[:, 6])
+    print(f"{steps_per_period} steps/period: {res.newton_iterations / res.steps:.2f} iterations/step")
+    assert res.complete  # the whole period (run() asserts it too)
+    assert np.abs(bal).max() < 5e-3 * e[-1, 6]  # 0.5 % of the harvested energy (issue 29), as above
+    assert res.newton_iterations < 4 * res.steps  # the corners cost a few iterations, not a retry per step

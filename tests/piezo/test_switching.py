@@ -404,3 +404,66 @@ def json_copy(d):
     import json
 
     return json.loads(json.dumps(d))
+
+
+BEAM_DC = dict(storage_capacitance_F=1e-6, load_resistance_ohm=1e5)  # tau = R C_s = 0.1 s
+
+
+@pytest.fixture(scope="module")
+def beam_interfaces():
+    """The 50 Hz shaker case (the QP40N harvester on its beam, 1 g) with its 100 kOhm load behind
+    the standard full bridge and behind parallel SSHI (L = 1 H, R_on = 10 ohm), both with the
+    default diode (the 1 uV corner that failed Newton at the diodes' onsets), 0.7 s at 20 us."""
+    import piezowing as pw
+
+    out = {}
+    for kind, extra in (("full_bridge", {}), ("parallel_sshi", dict(inductance_H=1.0, switch_on_resistance_ohm=10.0))):
+        d = _shaker_case(kind=kind, **BEAM_DC, **extra)
+        d["analysis"] = {**d["analysis"], "t_end_s": 0.7, "dt_s": 2e-5}
+        d["analysis"].pop("steady_state", None)
+        out[kind] = pw.run(pw.load_case(d))
+    return out
+
+
+def _dc_power(ds, t0=0.4):
+    """Mean DC load power (W) from t0 on (after 4 storage time constants), from its energy."""
+    t = ds["time"].values
+    e = ds["energy_to_dc_loads"].values
+    i0 = np.searchsorted(t, t0)
+    return (e[-1] - e[i0]) / (t[-1] - t[i0])
+
+
+def test_parallel_sshi_on_the_beam_harvester_gains_over_the_full_bridge(beam_interfaces):
+    fb, ss = beam_interfaces["full_bridge"], beam_interfaces["parallel_sshi"]
+    for ds in (fb, ss):
+        assert ds.attrs["complete"] == 1, ds.attrs["status"]
+        assert ds.attrs["energy_balance_relative"] < 5e-3  # the whole model's balance (issue 29)
+    # the inversion factor of each inversion (the port voltage before the closing and after the opening)
+    t = ss["time"].values
+    s = ss["network_switch_state"].sel(network_element="sshi.S").values
+    vp = ss["voltage"].values[:, 0]
+    on = np.flatnonzero(np.diff(s) > 0) + 1
+    off = np.flatnonzero(np.diff(s) < 0) + 1
+    gam = np.array([-vp[b] / vp[a - 1] for a, b in zip(on, off) if t[a] > 0.4 and abs(vp[a - 1]) > 1.0])
+    gamma = float(np.median(gam))
+    Cp = float(ss["port_capacitance"].values.ravel()[0])
+    zeta = 10.0 / (2 * math.sqrt(1.0 / Cp))
+    gamma_rlc = math.exp(-math.pi * zeta / math.sqrt(1 - zeta**2))
+    p_fb, p_ss = _dc_power(fb), _dc_power(ss)
+    v_fb = float(fb["storage_voltage"].values[np.searchsorted(fb["time"].values, 0.4) :, 0].mean())
+    # the weak-coupling bound: SSHI's I_DC(V) at the piezoelectric current amplitude I0 that the
+    # bridge's DC voltage gives (I_DC = (2 I0 - 2 w C_p (V + 2 V_F)) / pi) and the measured gamma
+    vf = 0.3
+    i0 = (math.pi * v_fb / 1e5 + 2 * W * Cp * (v_fb + 2 * vf)) / 2
+    k = W * Cp * (1 - gamma)
+    v_bound = (2 * i0 - 2 * vf * k) / (math.pi / 1e5 + k)
+    print(
+        f"full bridge {p_fb * 1e6:.3f} uW (V_DC {v_fb:.3f} V), parallel SSHI {p_ss * 1e6:.3f} uW: gain "
+        f"{p_ss / p_fb:.2f}; gamma {gamma:.4f} (R-L-C loop alone {gamma_rlc:.4f}, {len(gam)} inversions), "
+        f"weak-coupling bound {v_bound**2 / 1e5 * 1e6:.1f} uW; balance {fb.attrs['energy_balance_relative']:.1e}, "
+        f"{ss.attrs['energy_balance_relative']:.1e}"
+    )
+    assert 0.9 < gamma <= gamma_rlc + 1e-3  # an inversion loses at least the loop's R_on (the bridge and load only add)
+    # gain > 1: with gamma < 1 SSHI's I_DC(V) exceeds the bridge's at every V (w C_p (1 - gamma) < 2 w C_p)
+    # at the same I0 (the measured 12.7 is short of the weak-coupling bound: the printed figure)
+    assert p_ss > p_fb
