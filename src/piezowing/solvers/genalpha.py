@@ -542,11 +542,11 @@ def dense_step(
     """One step of length ``hs`` from (``x``, ``v``, ``a``, ``at``) at ``t`` into (``x1``, ``v1``,
     ``a1``), and with ``commit`` into the state itself, if it converges (returns whether it did):
     Newton's iteration with the full tangent of this step's coefficients, rebuilt at the iterate
-    when an iteration does not contract (up to four times). The step loop of a model with
-    switches takes it for the two parts of a step split at a switching instant, whose lengths
-    differ from the loop's step, and for a step its own iteration fails on (a diode's corner
-    right after a switching) (``Se``, ``Sie``, ``work``: n x n scratch). Called by
-    :func:`switching_step` alone."""
+    when an iteration does not contract or an update is damped at a diode's corner (up to eight
+    times). The step loop of a model with switches takes it for the two parts of a step split
+    at a switching instant, whose lengths differ from the loop's step, and for a step its own
+    iteration fails on (a diode's corner right after a switching) (``Se``, ``Sie``, ``work``:
+    n x n scratch). Called by :func:`switching_step` alone."""
     n = x.shape[0]
     bp = beta * (1.0 - af) / (1.0 - am)
     gp = gamma * (1.0 - af) / (1.0 - am)
