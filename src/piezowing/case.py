@@ -888,7 +888,9 @@ class NetworkElement(_Strict):
     """
 
     name: str = Field(..., min_length=1, pattern=r"^[A-Za-z_][A-Za-z0-9_\-\.]*$")
-    kind: Literal["resistor", "capacitor", "inductor", "diode", "harvester", "current_source", "constant_power_load"]
+    kind: Literal[
+        "resistor", "capacitor", "inductor", "diode", "harvester", "current_source", "constant_power_load", "switch"
+    ]
     nodes: tuple[str, str]
     resistance_ohm: float | None = Field(None, gt=0, allow_inf_nan=False)
     capacitance_F: float | None = Field(None, gt=0, allow_inf_nan=False)
@@ -907,6 +909,27 @@ class NetworkElement(_Strict):
         "(V, below cutoff_V; default cutoff_V / 20)",
     )
 
+    on_resistance_ohm: float | None = Field(
+        None, gt=0, allow_inf_nan=False, description="switch: resistance R_on when closed (ohm)"
+    )
+    off_conductance_S: float | None = Field(
+        None,
+        gt=0,
+        allow_inf_nan=False,
+        description="switch: conductance G_off when open (S; default 1e-9); it keeps the nodes behind the "
+        "switch on a DC path",
+    )
+    control: str | None = Field(
+        None,
+        description="switch: the harvester or current source of the network whose current zero (an "
+        "extremum of its charge: of the strain that drives it) closes the switch",
+    )
+    opens_on: str | None = Field(
+        None,
+        description="switch: the element whose voltage zero opens the switch (an SECE flyback's "
+        "inductor); default: the switch's own current zero (half an L-C oscillation, SSHI)",
+    )
+
     #: the fields each kind takes (the others must be left out)
     _FIELDS: ClassVar[dict] = {
         "resistor": ("resistance_ohm",),
@@ -916,8 +939,9 @@ class NetworkElement(_Strict):
         "harvester": ("harvesters",),
         "current_source": ("current_A",),
         "constant_power_load": ("power_W", "cutoff_V", "smoothing_V"),
+        "switch": ("on_resistance_ohm", "off_conductance_S", "control", "opens_on"),
     }
-    _OPTIONAL: ClassVar[tuple] = ("initial_voltage_V", "diode", "smoothing_V")
+    _OPTIONAL: ClassVar[tuple] = ("initial_voltage_V", "diode", "smoothing_V", "off_conductance_S", "opens_on")
 
     @model_validator(mode="after")
     def _fields(self):
@@ -932,6 +956,10 @@ class NetworkElement(_Strict):
             "power_W",
             "cutoff_V",
             "smoothing_V",
+            "on_resistance_ohm",
+            "off_conductance_S",
+            "control",
+            "opens_on",
         ):
             val = getattr(self, fld)
             if fld in own and val is None and fld not in self._OPTIONAL:
@@ -951,7 +979,7 @@ class NetworkElement(_Strict):
 
     def is_nonlinear(self) -> bool:
         """Its current is not linear in its voltage (a linear analysis cannot take it)."""
-        return self.kind in ("diode", "constant_power_load")
+        return self.kind in ("diode", "constant_power_load", "switch")
 
     def parameters(self) -> tuple:
         """Its parameters in the order of the model builder's network elements (SI)."""
@@ -966,6 +994,8 @@ class NetworkElement(_Strict):
         if self.kind == "constant_power_load":
             cutoff = float(self.cutoff_V or 0.0)  # required for this kind (validated)
             return (self.power_W, cutoff, self.smoothing_V if self.smoothing_V is not None else cutoff / 20)
+        if self.kind == "switch":
+            return (self.on_resistance_ohm, self.off_conductance_S if self.off_conductance_S is not None else 1e-9)
         return ()
 
 
@@ -1011,6 +1041,22 @@ class NetworkCircuit(_Strict):
             if el.name in seen:
                 raise ValueError(f"elements[{i}].name: element name {el.name!r} is used twice")
             seen.add(el.name)
+            if el.kind == "switch":
+                kinds = {e.name: e.kind for e in self.elements}
+                for fld in ("control", "opens_on"):
+                    ref = getattr(el, fld)
+                    if ref is None:
+                        continue
+                    if ref not in kinds:
+                        raise ValueError(
+                            f"elements[{i}].{fld}: switch {el.name!r} names {ref!r}, which is not an element "
+                            f"of the network{_did_you_mean(ref, set(kinds))} (elements: {sorted(kinds)})"
+                        )
+                    if fld == "control" and kinds[ref] not in ("harvester", "current_source"):
+                        raise ValueError(
+                            f"elements[{i}].control: switch {el.name!r} is controlled by {ref!r}, a {kinds[ref]}; "
+                            f"it must name a harvester or a current source (its current's zero closes the switch)"
+                        )
             for nd in el.nodes:
                 if nd not in known:
                     raise ValueError(
@@ -1096,7 +1142,59 @@ class FullBridgeCircuit(_Strict):
         return NetworkCircuit(kind="network", name=self.name, nodes=["p", "n", "dc"], elements=els)
 
 
-AnyCircuit = Annotated[Union[Circuit, NetworkCircuit, FullBridgeCircuit], Field(discriminator="kind")]
+class SSHICircuit(FullBridgeCircuit):
+    """Synchronized switch harvesting on an inductor (SSHI): the full bridge of
+    ``kind: full_bridge`` (its nodes, diodes, storage and load) with a switch ``S`` and an
+    inductor ``L`` that close at each extremum of the harvester's charge (its piezoelectric
+    current's zero: a displacement extremum) and open after half an electrical oscillation,
+    when their current is back to zero (docs/theory.md, "Switches and SSHI").
+
+    ``parallel_sshi`` (Guyomar et al. 2005): ``S`` (p, m) and ``L`` (m, n) across the harvester,
+    which inverts its voltage at each extremum. ``series_sshi`` (Lefeuvre et al. 2006): ``S``
+    and ``L`` in series between the harvester's + terminal and the bridge, the harvester (p, n)
+    and the bridge's inputs ``q``, ``n``: the bridge conducts only while the switch is closed.
+    """
+
+    kind: Literal["parallel_sshi", "series_sshi"]  # type: ignore[assignment]
+    name: str = Field("sshi", min_length=1, pattern=r"^[A-Za-z_][A-Za-z0-9_\-]*$")
+    inductance_H: float = Field(..., gt=0, allow_inf_nan=False, description="the switch's inductor L (H)")
+    switch_on_resistance_ohm: float = Field(
+        1.0, gt=0, allow_inf_nan=False, description="the switch's resistance when closed R_on (ohm)"
+    )
+    switch_off_conductance_S: float = Field(
+        1e-9, gt=0, allow_inf_nan=False, description="the switch's conductance when open G_off (S)"
+    )
+
+    def network(self, harvester_names: list[str] | None = None) -> NetworkCircuit:
+        """The network this interface expands into (``harvester_names``: the case's, for ``all``)."""
+        base = FullBridgeCircuit.network(self, harvester_names)
+        els = [el.model_dump(exclude_none=True) for el in base.elements]
+        sw = dict(
+            name="S",
+            kind="switch",
+            on_resistance_ohm=self.switch_on_resistance_ohm,
+            off_conductance_S=self.switch_off_conductance_S,
+            control="piezo",
+        )
+        if self.kind == "parallel_sshi":
+            els += [
+                dict(sw, nodes=("p", "m")),
+                dict(name="L", kind="inductor", nodes=("m", "n"), inductance_H=self.inductance_H),
+            ]
+            nodes = ["p", "n", "m", "dc"]
+        else:
+            for el in els:
+                if el["name"] in ("D1", "D3"):
+                    el["nodes"] = tuple("q" if nd == "p" else nd for nd in el["nodes"])
+            els += [
+                dict(sw, nodes=("p", "m")),
+                dict(name="L", kind="inductor", nodes=("m", "q"), inductance_H=self.inductance_H),
+            ]
+            nodes = ["p", "n", "m", "q", "dc"]
+        return NetworkCircuit(kind="network", name=self.name, nodes=nodes, elements=els)
+
+
+AnyCircuit = Annotated[Union[Circuit, NetworkCircuit, FullBridgeCircuit, SSHICircuit], Field(discriminator="kind")]
 
 
 def circuit_harvester_names(c, all_names) -> list[str]:
@@ -1977,7 +2075,11 @@ class Case(_Strict):
         if nets and self.analysis.kind != "dynamic":
             i, c = nets[0]
             net = c if isinstance(c, NetworkCircuit) else c.network(list(names))
-            nl = [(j, el) for j, el in enumerate(net.elements) if el.is_nonlinear()]
+            # a switch first: the element that makes the circuit time-variant
+            nl = sorted(
+                [(j, el) for j, el in enumerate(net.elements) if el.is_nonlinear()],
+                key=lambda je: je[1].kind != "switch",
+            )
             if nl:
                 j, el = nl[0]
                 where = (

@@ -85,6 +85,10 @@ class CircuitParams(NamedTuple):
     el_ref: np.ndarray  # (nel,) int inductor: its current's index in the ind block; port: the port; source: signal
     el_par: np.ndarray  # (nel, 4) parameters (piezowing.piezo.network: the meaning per kind), SI
     node_v0: np.ndarray  # (n_node,) initial node voltages, V (from the capacitors' initial voltages)
+    # the switches' initial states (piezowing.piezo.network, "Switch"), a run's start: no run
+    # changes them (the step loop evaluates with its own states, MarchState.sw; a new field here
+    # joins the list in piezowing.solvers.genalpha.with_switch_states)
+    sw_state: np.ndarray  # (nel,) 1.0 closed, 0.0 open (switches; unused for other elements)
 
 
 class AeroParams(NamedTuple):

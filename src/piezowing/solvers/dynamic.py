@@ -9,7 +9,7 @@ between two output samples.
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -17,6 +17,7 @@ from ..interrupts import SIGINT, stop_requests
 from ..kernels import march, march_adaptive, mass_columns, nodal_states, powers, residual, signal, tangent_fd_into
 from ..model.parameters import SystemArrays
 from ..piezo.circuits import PORT_PRESCRIBED
+from ..piezo.network import EL_SWITCH, SWITCH_LOG_ROWS
 from ..system import step_mass_rows
 from .common import SolverError, block_scales, rate_atol, single_thread_blas
 from .genalpha import (
@@ -30,6 +31,7 @@ from .genalpha import (
     StoredTangent,
     Tolerances,
     energy_columns_into,
+    with_switch_states_py,
 )
 from .settings import NewtonSettings
 
@@ -95,6 +97,9 @@ class DynamicResult:
     newton_iterations: int
     signal: int = 0  # the signal that stopped the run (status 3), 0 otherwise
     steady: SteadyStateOutcome | None = None  # the steady-state check's findings, when one was asked for
+    # the circuit networks' switching events (rows: time s, element, new state 1 closed / 0 open;
+    # piezowing.piezo.network, "Switch"), the first SWITCH_LOG_ROWS of the run
+    switch_events: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
 
     @property
     def complete(self) -> bool:
@@ -217,6 +222,14 @@ def _initial_state(sa: SystemArrays, x0, v0, t0_s: float):
     return x, v
 
 
+def _switch_state(sa: SystemArrays) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """A run's own switch states (from the model's initial states, which it does not change), its
+    event log (rows time, element, new state) and event count (``MarchState.sw``, ``sw_log``,
+    ``sw_count``); a model without switches: an empty log."""
+    rows = SWITCH_LOG_ROWS if np.any(sa.circuit.el_kind == EL_SWITCH) else 0
+    return sa.circuit.sw_state.copy(), np.zeros((rows, 3)), np.zeros(1, dtype=np.int64)
+
+
 def simulate(
     sa: SystemArrays,
     x0: np.ndarray,
@@ -261,6 +274,11 @@ def simulate(
     if (checkpoint is not None or resume is not None) and (step_control is not None or steady_state is not None):
         raise ValueError("checkpoints and resuming need a fixed step without a steady-state check")
     if step_control is not None:
+        if np.any(sa.circuit.el_kind == EL_SWITCH):
+            raise ValueError(
+                "a circuit network with switches needs a fixed step (no step_control): the fixed-step "
+                "loop locates the switching instants within its steps"
+            )
         if not energy:
             raise ValueError("energy=False is available for fixed steps only")
         return _simulate_adaptive(sa, x0, v0, t_end_s, integrator, newton, step_control, t0_s, progress)
@@ -322,7 +340,8 @@ def simulate(
             float(newton.refresh_blend),
             bool(energy),
         )
-        state = MarchState(x, v, a, at, a_hist, W, wbuf)
+        sw, sw_log, sw_count = _switch_state(sa)
+        state = MarchState(x, v, a, at, a_hist, W, wbuf, sw, sw_log, sw_count)
         tangent = StoredTangent(S, Di, BDi, DiC, Zref, Mref, flags)
         tol = Tolerances(atol, xs, blocks)
         out = Output(out_t, out_x, out_v, out_a, out_e)
@@ -393,7 +412,9 @@ def simulate(
             # multiple of output_every); a non-finite state (status 2) is not stored
             out_t[i_out] = t
             out_x[i_out], out_v[i_out], out_a[i_out] = x, v, a
-            energy_columns_into(np.array(powers(x, v, a, t, sa), float) if energy else np.zeros(7), W, out_e[i_out])
+            # (in the run's switch states)
+            p_last = powers(x, v, a, t, with_switch_states_py(sa, sw)) if energy else np.zeros(7)
+            energy_columns_into(np.array(p_last, float), W, out_e[i_out])
             i_out += 1
     wall = time.perf_counter() - wall0
     # the stored times on the step grid t0 + k h (the compiled loop accumulates t + h)
@@ -429,6 +450,7 @@ def simulate(
         n_it,
         _stop_signal(status, stop),
         steady,
+        sw_log[: min(int(sw_count[0]), sw_log.shape[0])].copy(),
     )
 
 
@@ -586,7 +608,7 @@ def _simulate_adaptive(sa, x0, v0, t_end_s, integrator, newton, sc, t0_s, progre
             float(sc.shrink),
             float(sc.grow),
         )
-        state = MarchState(x, v, a, at, np.zeros(n), W, wbuf)
+        state = MarchState(x, v, a, at, np.zeros(n), W, wbuf, *_switch_state(sa))
         tol = Tolerances(atol, xs, blocks)
         t = t0_s
         h = integrator.dt_s
