@@ -1155,7 +1155,7 @@ class SSHICircuit(FullBridgeCircuit):
     and the bridge's inputs ``q``, ``n``: the bridge conducts only while the switch is closed.
     """
 
-    kind: Literal["parallel_sshi", "series_sshi"]  # type: ignore[assignment]
+    kind: Literal["parallel_sshi", "series_sshi"]
     name: str = Field("sshi", min_length=1, pattern=r"^[A-Za-z_][A-Za-z0-9_\-]*$")
     inductance_H: float = Field(..., gt=0, allow_inf_nan=False, description="the switch's inductor L (H)")
     switch_on_resistance_ohm: float = Field(
