@@ -14,9 +14,9 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..interrupts import SIGINT, stop_requests
-from ..kernels import march, march_adaptive, mass_columns, nodal_states, powers, residual, signal, tangent_fd_into
+from ..kernels import march, march_adaptive, mass_columns, nodal_states, powers, residual, tangent_fd_into
 from ..model.parameters import SystemArrays
-from ..piezo.circuits import PORT_PRESCRIBED
+from ..piezo.circuits import PORT_PRESCRIBED, TAU_PRESCRIBED_S
 from ..piezo.network import EL_SWITCH, SWITCH_LOG_ROWS
 from ..system import step_mass_rows
 from .common import SolverError, block_scales, rate_atol, single_thread_blas
@@ -204,21 +204,19 @@ def _newton_arrays(sa: SystemArrays, newton: NewtonSettings):
 
 
 def _initial_state(sa: SystemArrays, x0, v0, t0_s: float):
-    """Copies of the initial coordinates and rates, prescribed port voltages set to their signal
-    (and their rate feedback at the initial strain rates)."""
+    """Copies of the initial coordinates and rates, prescribed port voltages set to what their
+    rows prescribe at the initial state: the signal plus any rate feedback at the initial strain
+    rates. The row ``(C_p / tau) (v_p - u)`` is linear in ``v_p`` and ``u`` does not depend on
+    it, so one residual gives ``v_p = v_p - r_p tau / C_p``."""
     lay = sa.layout
     x = lay.check("x0", x0)
     v = lay.check("v0", v0)
     c = sa.circuit
-    for p in range(lay.n_port):
-        if c.port_kind[p] == PORT_PRESCRIBED:
-            u = signal(int(c.port_sig[p]), float(t0_s), sa.signals)
-            g = float(c.port_fb_gain[p])
-            if g != 0.0:
-                fb = -g * float(c.port_B[p] @ v[: lay.n_strain])
-                vmax = float(c.port_fb_vmax[p])
-                u += vmax * np.tanh(fb / vmax) if np.isfinite(vmax) else fb
-            v[lay.port_start + p] = u
+    pres = [p for p in range(lay.n_port) if c.port_kind[p] == PORT_PRESCRIBED]
+    if pres:
+        r = residual(x, v, np.zeros_like(v), float(t0_s), 1.0, sa)
+        for p in pres:
+            v[lay.port_start + p] -= r[lay.port_start + p] * TAU_PRESCRIBED_S / float(c.port_Cp[p])
     return x, v
 
 
